@@ -1,0 +1,174 @@
+//! Fixed-step integrators for the nonlinear model, on `z = (q, q̇, s)`.
+//!
+//! - `Rk4`: classic fourth-order Runge–Kutta (the default).
+//! - `SemiImplicitEuler`: symplectic Euler (`q̇` first, then `q` with the new
+//!   `q̇`); first order, bounded energy error on conservative problems.
+//! - `LinearlyImplicitEuler`: one Newton step of backward Euler,
+//!   `(I − h J) Δz = h f(z)`, with `J = ∂f/∂z` by forward differences; for
+//!   stiff parameter sets (it costs ~25 evaluations and a 24×24 LU a step).
+
+use crate::coords::{NQ, NS, NZ};
+use crate::model::{ContactLaw, DynamicsError, Evaluation, Model};
+use crate::state::{Input, State};
+use nalgebra::{SMatrix, SVector};
+
+/// Which fixed-step method advances the nonlinear model.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum Integrator {
+    /// Classic Runge–Kutta, 4th order.
+    #[default]
+    Rk4,
+    /// Semi-implicit (symplectic) Euler, 1st order.
+    SemiImplicitEuler,
+    /// Linearly implicit (Rosenbrock) Euler, 1st order, L-stable.
+    LinearlyImplicitEuler,
+}
+
+impl Integrator {
+    /// All methods.
+    pub const ALL: [Integrator; 3] =
+        [Integrator::Rk4, Integrator::SemiImplicitEuler, Integrator::LinearlyImplicitEuler];
+
+    /// Short name used on the command line.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Integrator::Rk4 => "rk4",
+            Integrator::SemiImplicitEuler => "semi-implicit-euler",
+            Integrator::LinearlyImplicitEuler => "linearly-implicit-euler",
+        }
+    }
+
+    /// Parse a name from `name()` (also accepts `euler`, `implicit`).
+    pub fn from_name(name: &str) -> Option<Integrator> {
+        match name {
+            "rk4" => Some(Integrator::Rk4),
+            "semi-implicit-euler" | "euler" | "symplectic-euler" => Some(Integrator::SemiImplicitEuler),
+            "linearly-implicit-euler" | "implicit" | "rosenbrock-euler" => {
+                Some(Integrator::LinearlyImplicitEuler)
+            }
+            _ => None,
+        }
+    }
+}
+
+/// Time derivative of the state: `(q̇, q̈, ṡ)`.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Rate {
+    pub qd: [f64; NQ],
+    pub qdd: [f64; NQ],
+    pub sdot: [f64; NS],
+}
+
+impl Rate {
+    #[inline(always)]
+    pub fn of(state: &State, eval: &Evaluation) -> Rate {
+        Rate { qd: state.qd, qdd: eval.qdd, sdot: eval.sdot }
+    }
+}
+
+/// `state + h·rate`.
+#[inline(always)]
+fn advance(state: &State, h: f64, rate: &Rate) -> State {
+    let mut out = *state;
+    for i in 0..NQ {
+        out.q[i] += h * rate.qd[i];
+        out.qd[i] += h * rate.qdd[i];
+    }
+    for i in 0..NS {
+        out.s[i] += h * rate.sdot[i];
+    }
+    out
+}
+
+#[inline(always)]
+fn rate(model: &Model, state: &State, input: &Input) -> Result<Rate, DynamicsError> {
+    let eval = model.evaluate(state, input, ContactLaw::Unilateral)?;
+    Ok(Rate::of(state, &eval))
+}
+
+/// Advance `state` by `h` with constant `input`. `first` is the rate at
+/// `state` if the caller already has it (first-same-as-last reuse).
+#[inline]
+pub(crate) fn advance_by(
+    method: Integrator,
+    model: &Model,
+    state: &State,
+    input: &Input,
+    h: f64,
+    first: Option<Rate>,
+) -> Result<State, DynamicsError> {
+    let k1 = match first {
+        Some(k) => k,
+        None => rate(model, state, input)?,
+    };
+    match method {
+        Integrator::Rk4 => {
+            let k2 = rate(model, &advance(state, 0.5 * h, &k1), input)?;
+            let k3 = rate(model, &advance(state, 0.5 * h, &k2), input)?;
+            let k4 = rate(model, &advance(state, h, &k3), input)?;
+            let mut out = *state;
+            let w = h / 6.0;
+            for i in 0..NQ {
+                out.q[i] += w * (k1.qd[i] + 2.0 * (k2.qd[i] + k3.qd[i]) + k4.qd[i]);
+                out.qd[i] += w * (k1.qdd[i] + 2.0 * (k2.qdd[i] + k3.qdd[i]) + k4.qdd[i]);
+            }
+            for i in 0..NS {
+                out.s[i] += w * (k1.sdot[i] + 2.0 * (k2.sdot[i] + k3.sdot[i]) + k4.sdot[i]);
+            }
+            Ok(out)
+        }
+        Integrator::SemiImplicitEuler => {
+            let mut out = *state;
+            for i in 0..NQ {
+                out.qd[i] += h * k1.qdd[i];
+                out.q[i] += h * out.qd[i];
+            }
+            for i in 0..NS {
+                out.s[i] += h * k1.sdot[i];
+            }
+            Ok(out)
+        }
+        Integrator::LinearlyImplicitEuler => linearly_implicit(model, state, input, h, &k1),
+    }
+}
+
+fn to_vector(state: &State) -> SVector<f64, NZ> {
+    SVector::from_fn(|i, _| match i {
+        i if i < NQ => state.q[i],
+        i if i < 2 * NQ => state.qd[i - NQ],
+        i => state.s[i - 2 * NQ],
+    })
+}
+
+fn from_vector(z: &SVector<f64, NZ>) -> State {
+    State {
+        q: core::array::from_fn(|i| z[i]),
+        qd: core::array::from_fn(|i| z[NQ + i]),
+        s: core::array::from_fn(|i| z[2 * NQ + i]),
+    }
+}
+
+fn rate_vector(r: &Rate) -> SVector<f64, NZ> {
+    SVector::from_fn(|i, _| match i {
+        i if i < NQ => r.qd[i],
+        i if i < 2 * NQ => r.qdd[i - NQ],
+        i => r.sdot[i - 2 * NQ],
+    })
+}
+
+fn linearly_implicit(model: &Model, state: &State, input: &Input, h: f64, k1: &Rate) -> Result<State, DynamicsError> {
+    let z = to_vector(state);
+    let f0 = rate_vector(k1);
+    let mut jac = SMatrix::<f64, NZ, NZ>::zeros();
+    for j in 0..NZ {
+        let step = 1e-7 * (1.0 + libm::fabs(z[j]));
+        let mut zp = z;
+        zp[j] += step;
+        let fp = rate_vector(&rate(model, &from_vector(&zp), input)?);
+        jac.set_column(j, &((fp - f0) / step));
+    }
+    let system = SMatrix::<f64, NZ, NZ>::identity() - jac * h;
+    let delta = system.lu().solve(&(f0 * h)).ok_or(DynamicsError::SingularSystem)?;
+    Ok(from_vector(&(z + delta)))
+}

@@ -1,0 +1,208 @@
+//! Mass matrix and accelerations: `M(q) q̈ = Q − b`, plus the anchor rates.
+//!
+//! `M` has a dense 5×5 block on `(theta_f, x_f, y_f, beta_R, beta_F)` and a
+//! constant diagonal on the six wheel/tire coordinates (`J_w, J_w, J_t, J_t,
+//! m_t, m_t`), so the solve is six divisions and one 5×5 Cholesky.
+
+use super::contact::{Contact, ContactLaw};
+use super::forces::{Context, ForceElement, Loads};
+use super::kinematics::{dot, Kinematics};
+use super::Model;
+use crate::coords::{Axle, BETA_F, BETA_R, NQ, NS, THETA_F, THETA_WF, X_F, Y_F};
+use crate::state::{Input, State};
+use core::fmt;
+use nalgebra::{SMatrix, SVector};
+
+/// Coordinates of the dense block, in block order.
+pub(crate) const DENSE: [usize; 5] = [THETA_F, X_F, Y_F, BETA_R, BETA_F];
+/// Position of an axle's link angle inside the dense block.
+const fn dense_link(axle: Axle) -> usize {
+    match axle {
+        Axle::Front => 4,
+        Axle::Rear => 3,
+    }
+}
+
+/// The mass matrix `M(q)` in its block form.
+#[derive(Clone, Copy, Debug)]
+pub struct MassMatrix {
+    /// Block on `(theta_f, x_f, y_f, beta_R, beta_F)`.
+    pub dense: SMatrix<f64, 5, 5>,
+    /// Diagonal on coordinates 3..9 (`theta_wF` … `y_tR`).
+    pub diagonal: [f64; 6],
+}
+
+impl MassMatrix {
+    pub(crate) fn new(model: &Model, kin: &Kinematics) -> MassMatrix {
+        let p = model.params();
+        let mut m = SMatrix::<f64, 5, 5>::zeros();
+        m[(0, 0)] = p.j_f;
+        m[(1, 1)] = p.m_f;
+        m[(2, 2)] = p.m_f;
+        let (ml, mw, mt) = (p.m_l, p.m_w, p.m_t);
+        for axle in Axle::ALL {
+            let k = kin.axle(axle);
+            let l = model.axle(axle).length;
+            let b = dense_link(axle);
+            // first moment of link + wheel about the hinge, per unit length
+            let mh = 0.5 * ml + mw;
+            m[(0, 0)] += (ml + mw) * dot(k.p, k.p) + mt * k.p[0] * k.p[0];
+            m[(0, 1)] += (ml + mw + mt) * k.p[0];
+            m[(0, 2)] += (ml + mw) * k.p[1];
+            m[(1, 1)] += ml + mw + mt;
+            m[(2, 2)] += ml + mw;
+            m[(0, b)] = l * (mh * dot(k.p, k.n) + mt * k.p[0] * k.n[0]);
+            m[(1, b)] = l * (mh + mt) * k.n[0];
+            m[(2, b)] = l * mh * k.n[1];
+            m[(b, b)] = p.j_l + l * l * (0.25 * ml + mw + mt * k.n[0] * k.n[0]);
+        }
+        for i in 0..5 {
+            for j in 0..i {
+                m[(i, j)] = m[(j, i)];
+            }
+        }
+        MassMatrix { dense: m, diagonal: [p.j_w, p.j_w, p.j_t, p.j_t, p.m_t, p.m_t] }
+    }
+
+    /// The full 11×11 matrix.
+    pub fn full(&self) -> SMatrix<f64, NQ, NQ> {
+        let mut m = SMatrix::<f64, NQ, NQ>::zeros();
+        for (i, &gi) in DENSE.iter().enumerate() {
+            for (j, &gj) in DENSE.iter().enumerate() {
+                m[(gi, gj)] = self.dense[(i, j)];
+            }
+        }
+        for (i, d) in self.diagonal.iter().enumerate() {
+            m[(THETA_WF + i, THETA_WF + i)] = *d;
+        }
+        m
+    }
+
+    /// Solve `M x = rhs`. `None` if `M` is not positive definite.
+    pub fn solve(&self, rhs: &[f64; NQ]) -> Option<[f64; NQ]> {
+        let chol = self.dense.cholesky()?;
+        let mut block = SVector::<f64, 5>::from_fn(|i, _| rhs[DENSE[i]]);
+        chol.solve_mut(&mut block);
+        let mut x = [0.0; NQ];
+        for (i, &gi) in DENSE.iter().enumerate() {
+            x[gi] = block[i];
+        }
+        for (i, d) in self.diagonal.iter().enumerate() {
+            x[THETA_WF + i] = rhs[THETA_WF + i] / d;
+        }
+        Some(x)
+    }
+
+    /// `M v`.
+    pub fn mul(&self, v: &[f64; NQ]) -> [f64; NQ] {
+        let block = SVector::<f64, 5>::from_fn(|i, _| v[DENSE[i]]);
+        let mb = self.dense * block;
+        let mut out = [0.0; NQ];
+        for (i, &gi) in DENSE.iter().enumerate() {
+            out[gi] = mb[i];
+        }
+        for (i, d) in self.diagonal.iter().enumerate() {
+            out[THETA_WF + i] = v[THETA_WF + i] * d;
+        }
+        out
+    }
+}
+
+/// Why the accelerations could not be computed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum DynamicsError {
+    /// The mass matrix lost positive definiteness (only with absurd states).
+    SingularMassMatrix,
+    /// The implicit integrator's linear system `I − h J` is singular.
+    SingularSystem,
+    /// An acceleration or anchor rate came out non-finite; the index is in
+    /// `(q̈, ṡ)` order.
+    NonFinite(usize),
+}
+
+impl fmt::Display for DynamicsError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            DynamicsError::SingularMassMatrix => f.write_str("mass matrix is not positive definite"),
+            DynamicsError::SingularSystem => f.write_str("implicit step: I - h*J is singular"),
+            DynamicsError::NonFinite(i) => write!(f, "derivative {i} of (qdd, sdot) is not finite"),
+        }
+    }
+}
+
+impl core::error::Error for DynamicsError {}
+
+/// Every stage of one model evaluation at `(state, input)`.
+#[derive(Clone, Copy, Debug)]
+pub struct Evaluation {
+    pub(crate) kin: Kinematics,
+    /// Tire contacts `[front, rear]`.
+    pub contacts: [Contact; 2],
+    /// Mass matrix.
+    pub mass: MassMatrix,
+    /// `Q − b`: every applied generalized force minus the velocity terms.
+    pub net_force: [f64; NQ],
+    /// Accelerations `q̈`.
+    pub qdd: [f64; NQ],
+    /// Anchor rates `ṡ` [m/s].
+    pub sdot: [f64; NS],
+}
+
+impl Model {
+    /// The tire contacts at `(state, input)`.
+    #[inline]
+    pub(crate) fn contacts(&self, kin: &Kinematics, state: &State, input: &Input, law: ContactLaw) -> [Contact; 2] {
+        let (q, qd) = (&state.q, &state.qd);
+        Axle::ALL.map(|axle| {
+            let (i, t, k) = (axle.tire_height(), axle.tire_angle(), axle.index());
+            Contact::new(
+                self.params(),
+                law,
+                kin.axle(axle),
+                q[i],
+                qd[i],
+                q[t],
+                qd[t],
+                state.s[k],
+                input.road_height[k],
+                input.road_rate[k],
+            )
+        })
+    }
+
+    /// Generalized force of one element at `(state, input)` [N or N·m per coordinate].
+    pub fn element_force(&self, element: ForceElement, state: &State, input: &Input, law: ContactLaw) -> [f64; NQ] {
+        let kin = Kinematics::new(self, &state.q, &state.qd);
+        let contacts = self.contacts(&kin, state, input, law);
+        let cx = Context { model: self, q: &state.q, qd: &state.qd, input, kin: &kin, contacts: &contacts };
+        let mut loads = Loads::default();
+        loads.add(element, &cx);
+        loads.project(self, &kin)
+    }
+
+    /// The mass matrix at `q`.
+    pub fn mass_matrix(&self, q: &[f64; NQ]) -> MassMatrix {
+        MassMatrix::new(self, &Kinematics::new(self, q, &[0.0; NQ]))
+    }
+
+    /// Evaluate the model: kinematics, contacts, forces, `M`, `q̈` and `ṡ`.
+    #[inline]
+    pub fn evaluate(&self, state: &State, input: &Input, law: ContactLaw) -> Result<Evaluation, DynamicsError> {
+        let kin = Kinematics::new(self, &state.q, &state.qd);
+        let contacts = self.contacts(&kin, state, input, law);
+        let cx = Context { model: self, q: &state.q, qd: &state.qd, input, kin: &kin, contacts: &contacts };
+        let mut loads = Loads::default();
+        for element in ForceElement::ALL {
+            loads.add(element, &cx);
+        }
+        let net_force = loads.project(self, &kin);
+        let mass = MassMatrix::new(self, &kin);
+        let qdd = mass.solve(&net_force).ok_or(DynamicsError::SingularMassMatrix)?;
+        let sdot = [contacts[0].anchor_rate, contacts[1].anchor_rate];
+        if let Some(i) = qdd.iter().chain(&sdot).position(|v| !v.is_finite()) {
+            return Err(DynamicsError::NonFinite(i));
+        }
+        Ok(Evaluation { kin, contacts, mass, net_force, qdd, sdot })
+    }
+}

@@ -1,0 +1,105 @@
+//! Position and velocity kinematics: hinge, link and hub points of each axle.
+//!
+//! With `a = R(theta_f) h` (frame centre → hinge) and `e` the link
+//! direction, the hub is `W = r_f + a + l e` and the link centre
+//! `r_f + a + (l/2) e`. Their Jacobians have columns `perp(a)` for
+//! `theta_f`, the identity for `(x_f, y_f)` and `l·perp(e)` (or `l/2`)
+//! for `beta`, where `perp(v) = (−v.y, v.x)`.
+
+use super::Model;
+use crate::coords::{Axle, NQ, THETA_F, X_F, Y_F};
+
+/// 2-vector helpers on plain arrays (the hot path stays free of generic code).
+pub(crate) type V2 = [f64; 2];
+
+#[inline(always)]
+pub(crate) fn perp(v: V2) -> V2 {
+    [-v[1], v[0]]
+}
+#[inline(always)]
+pub(crate) fn dot(a: V2, b: V2) -> f64 {
+    a[0] * b[0] + a[1] * b[1]
+}
+
+/// Kinematics of one axle.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct AxleKinematics {
+    /// Frame centre of mass → hinge, inertial axes [m].
+    pub a: V2,
+    /// `perp(a)`: hinge velocity per unit pitch rate [m/rad].
+    pub p: V2,
+    /// Link direction (unit).
+    pub e: V2,
+    /// `perp(e)`.
+    pub n: V2,
+    /// Hub (wheel centre) position [m].
+    pub hub: V2,
+    /// Hub velocity [m/s].
+    pub hub_vel: V2,
+    /// Link angular rate [rad/s].
+    pub beta_dot: f64,
+    /// Suspension compression angle `psi` [rad] (positive = bump).
+    pub psi: f64,
+    /// Compression rate [rad/s].
+    pub psi_dot: f64,
+}
+
+/// Kinematics of the whole car at one `(q, q̇)`.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct Kinematics {
+    pub pitch_sin: f64,
+    pub pitch_cos: f64,
+    pub pitch_rate: f64,
+    pub axles: [AxleKinematics; 2],
+}
+
+impl Kinematics {
+    #[inline]
+    pub fn new(model: &Model, q: &[f64; NQ], qd: &[f64; NQ]) -> Kinematics {
+        let (s, c) = libm::sincos(q[THETA_F]);
+        let r = [q[X_F], q[Y_F]];
+        let r_dot = [qd[X_F], qd[Y_F]];
+        let theta_dot = qd[THETA_F];
+        let axles = Axle::ALL.map(|axle| {
+            let k = model.axle(axle);
+            let h = k.hinge;
+            let a = [c * h[0] - s * h[1], s * h[0] + c * h[1]];
+            let p = perp(a);
+            let beta = q[axle.link()];
+            let beta_dot = qd[axle.link()];
+            let (sb, cb) = libm::sincos(beta);
+            let e = [cb, sb];
+            let n = [-sb, cb];
+            let l = k.length;
+            let sign = axle.compression_sign();
+            AxleKinematics {
+                a,
+                p,
+                e,
+                n,
+                hub: [r[0] + a[0] + l * e[0], r[1] + a[1] + l * e[1]],
+                hub_vel: [
+                    r_dot[0] + theta_dot * p[0] + beta_dot * l * n[0],
+                    r_dot[1] + theta_dot * p[1] + beta_dot * l * n[1],
+                ],
+                beta_dot,
+                psi: sign * (beta - q[THETA_F] - axle.link_neutral()),
+                psi_dot: sign * (beta_dot - theta_dot),
+            }
+        });
+        Kinematics { pitch_sin: s, pitch_cos: c, pitch_rate: theta_dot, axles }
+    }
+
+    #[inline(always)]
+    pub fn axle(&self, axle: Axle) -> &AxleKinematics {
+        &self.axles[axle.index()]
+    }
+
+    /// A point fixed in the frame at `w` (frame coordinates), relative to
+    /// the frame centre, in inertial axes: `R(theta_f) w`.
+    #[inline(always)]
+    pub fn frame_vector(&self, w: V2) -> V2 {
+        let (s, c) = (self.pitch_sin, self.pitch_cos);
+        [c * w[0] - s * w[1], s * w[0] + c * w[1]]
+    }
+}

@@ -1,0 +1,72 @@
+//! The car model of MODEL.md: a constant `Model` built once from validated
+//! `Params`, and pure functions of `(state, input)` on it.
+//!
+//! The evaluation is staged like MuJoCo's `mj_forward`: position and velocity
+//! kinematics (`kinematics`), the tire contacts (`contact`), the applied
+//! loads of each force element (`forces`), then the mass matrix and the
+//! accelerations (`dynamics`). `energy` and `outputs` read the same stages.
+
+mod contact;
+mod dynamics;
+mod energy;
+mod forces;
+mod kinematics;
+
+pub use contact::{Contact, ContactLaw, ContactRegime};
+pub use dynamics::{DynamicsError, Evaluation, MassMatrix};
+pub use energy::Energy;
+pub use forces::ForceElement;
+pub(crate) use kinematics::Kinematics;
+
+use crate::coords::{Axle, NQ, NS};
+use crate::params::{ParamError, Params};
+
+/// Per-axle constants gathered from `Params` once.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct AxleConstants {
+    pub hinge: [f64; 2],
+    pub length: f64,
+    pub k_s: f64,
+    pub c_s: f64,
+    pub psi_pre: f64,
+}
+
+/// A validated car model. Constant after construction; every evaluation
+/// reads it and writes into caller-owned values, so one `Model` can serve
+/// many simulations.
+#[derive(Clone, Copy, Debug)]
+pub struct Model {
+    params: Params,
+    axles: [AxleConstants; 2],
+}
+
+impl Model {
+    /// Validate `params` and build the model.
+    pub fn new(params: Params) -> Result<Model, ParamError> {
+        params.validate()?;
+        let axle = |hinge, length, k_s, c_s, psi_pre| AxleConstants { hinge, length, k_s, c_s, psi_pre };
+        Ok(Model {
+            params,
+            axles: [
+                axle([params.h_f_x, params.h_f_y], params.l_f, params.k_s_f, params.c_s_f, params.psi_pre_f),
+                axle([params.h_r_x, params.h_r_y], params.l_r, params.k_s_r, params.c_s_r, params.psi_pre_r),
+            ],
+        })
+    }
+
+    /// The parameters the model was built from.
+    pub fn params(&self) -> &Params {
+        &self.params
+    }
+
+    pub(crate) fn axle(&self, axle: Axle) -> &AxleConstants {
+        &self.axles[axle.index()]
+    }
+
+    /// Anchors that make the tread deflection zero at `q`:
+    /// `s_k = x_tk + r0 theta_tk`.
+    pub fn relaxed_anchors(&self, q: &[f64; NQ]) -> [f64; NS] {
+        let kin = Kinematics::new(self, q, &[0.0; NQ]);
+        Axle::ALL.map(|axle| kin.axle(axle).hub[0] + self.params.r0 * q[axle.tire_angle()])
+    }
+}

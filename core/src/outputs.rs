@@ -1,0 +1,145 @@
+//! The output channels a HIL client expects each step (MODEL.md "Inputs and
+//! outputs"), with names and units in one table.
+
+use crate::coords::{Axle, NQ, THETA_F, X_F, Y_F};
+use crate::model::{Energy, Evaluation, Model};
+use crate::state::State;
+
+/// Outputs of one step. Per-axle arrays are `[front, rear]`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Outputs {
+    /// Simulated time [s].
+    pub time: f64,
+    /// Steps taken since the start.
+    pub step: u64,
+    /// Forward speed `ẋ_f` [m/s].
+    pub speed: f64,
+    /// Frame accelerations `(ẍ_f, ÿ_f)` [m/s²].
+    pub accel: [f64; 2],
+    /// Frame pitch acceleration `θ̈_f` [rad/s²].
+    pub pitch_accel: f64,
+    /// Frame pitch rate `θ̇_f` [rad/s].
+    pub pitch_rate: f64,
+    /// Wheel speed `−θ̇_wk` [rad/s], positive forward.
+    pub wheel_speed: [f64; 2],
+    /// Wheel surface speed `−r0 θ̇_wk` [m/s].
+    pub wheel_surface_speed: [f64; 2],
+    /// Suspension compression angle `psi_k` [rad], positive in bump.
+    pub suspension_angle: [f64; 2],
+    /// Suspension travel at the hub `psi_k l_k` [m].
+    pub suspension_travel: [f64; 2],
+    /// Tire normal force `F_n,k` [N].
+    pub normal_force: [f64; 2],
+    /// Tire longitudinal force `F_x,k` [N], +x.
+    pub longitudinal_force: [f64; 2],
+    /// Tire on the friction limit.
+    pub sliding: [bool; 2],
+    /// Mechanical energy [J].
+    pub energy: Energy,
+}
+
+/// Name and unit of one output channel.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Channel {
+    /// Column name.
+    pub name: &'static str,
+    /// SI unit (`1` for flags and counts).
+    pub unit: &'static str,
+}
+
+const fn ch(name: &'static str, unit: &'static str) -> Channel {
+    Channel { name, unit }
+}
+
+/// Number of output channels.
+pub const N_CHANNELS: usize = 26;
+
+impl Outputs {
+    /// Every channel, in the order of `Outputs::values`.
+    pub const CHANNELS: [Channel; N_CHANNELS] = [
+        ch("time", "s"),
+        ch("step", "1"),
+        ch("speed", "m/s"),
+        ch("accel_x", "m/s^2"),
+        ch("accel_y", "m/s^2"),
+        ch("pitch_accel", "rad/s^2"),
+        ch("pitch_rate", "rad/s"),
+        ch("wheel_speed_F", "rad/s"),
+        ch("wheel_speed_R", "rad/s"),
+        ch("wheel_surface_speed_F", "m/s"),
+        ch("wheel_surface_speed_R", "m/s"),
+        ch("psi_F", "rad"),
+        ch("psi_R", "rad"),
+        ch("travel_F", "m"),
+        ch("travel_R", "m"),
+        ch("normal_force_F", "N"),
+        ch("normal_force_R", "N"),
+        ch("long_force_F", "N"),
+        ch("long_force_R", "N"),
+        ch("sliding_F", "1"),
+        ch("sliding_R", "1"),
+        ch("energy_kinetic", "J"),
+        ch("energy_gravity", "J"),
+        ch("energy_elastic", "J"),
+        ch("energy_total", "J"),
+        ch("pitch", "rad"),
+    ];
+
+    /// Every channel as a number (flags as 0/1), in `CHANNELS` order.
+    pub fn values(&self, state: &State) -> [f64; N_CHANNELS] {
+        let flag = |b: bool| if b { 1.0 } else { 0.0 };
+        [
+            self.time,
+            self.step as f64,
+            self.speed,
+            self.accel[0],
+            self.accel[1],
+            self.pitch_accel,
+            self.pitch_rate,
+            self.wheel_speed[0],
+            self.wheel_speed[1],
+            self.wheel_surface_speed[0],
+            self.wheel_surface_speed[1],
+            self.suspension_angle[0],
+            self.suspension_angle[1],
+            self.suspension_travel[0],
+            self.suspension_travel[1],
+            self.normal_force[0],
+            self.normal_force[1],
+            self.longitudinal_force[0],
+            self.longitudinal_force[1],
+            flag(self.sliding[0]),
+            flag(self.sliding[1]),
+            self.energy.kinetic,
+            self.energy.gravity,
+            self.energy.elastic,
+            self.energy.total(),
+            state.q[THETA_F],
+        ]
+    }
+
+    /// Outputs of an evaluated state at `time` after `step` steps.
+    pub fn new(model: &Model, state: &State, eval: &Evaluation, time: f64, step: u64) -> Outputs {
+        let r0 = model.params().r0;
+        let qd: &[f64; NQ] = &state.qd;
+        let per_axle = |f: &dyn Fn(Axle) -> f64| [f(Axle::Front), f(Axle::Rear)];
+        let psi = per_axle(&|a| eval.kin.axle(a).psi);
+        Outputs {
+            time,
+            step,
+            speed: qd[X_F],
+            accel: [eval.qdd[X_F], eval.qdd[Y_F]],
+            pitch_accel: eval.qdd[THETA_F],
+            pitch_rate: qd[THETA_F],
+            wheel_speed: per_axle(&|a| -qd[a.wheel()]),
+            wheel_surface_speed: per_axle(&|a| -r0 * qd[a.wheel()]),
+            suspension_angle: psi,
+            suspension_travel: per_axle(&|a| psi[a.index()] * model.axle(a).length),
+            normal_force: per_axle(&|a| eval.contacts[a.index()].normal_force),
+            longitudinal_force: per_axle(&|a| eval.contacts[a.index()].longitudinal_force),
+            sliding: [eval.contacts[0].is_sliding(), eval.contacts[1].is_sliding()],
+            energy: model.energy(state, eval),
+        }
+    }
+}

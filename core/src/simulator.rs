@@ -1,0 +1,196 @@
+//! The fixed-step API: a `Simulator` owns one state and advances it by `dt`
+//! per call, writing its outputs; `Plant` is the interface it shares with the
+//! linearized model so that hosts and benchmarks can swap one for the other.
+//!
+//! Guarantees: `step` never allocates, never panics and never reads a clock.
+//! If it returns `Err`, the state, time and outputs are exactly as before.
+
+use crate::integrator::{advance_by, Integrator, Rate};
+use crate::model::{ContactLaw, DynamicsError, Evaluation, Model};
+use crate::outputs::Outputs;
+use crate::state::{Input, InputError, InputLimits, State};
+use core::fmt;
+
+/// Step settings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct StepConfig {
+    /// Step [s]: each `step()` advances time by this much. Default 1 ms.
+    pub dt: f64,
+    /// Integrator substeps per step (≥ 1); the input is held across them.
+    pub substeps: u32,
+    /// Method for the nonlinear model (the linear model is exact per step).
+    pub integrator: Integrator,
+    /// Inputs beyond these are refused.
+    pub limits: InputLimits,
+}
+
+impl Default for StepConfig {
+    fn default() -> Self {
+        StepConfig { dt: 1e-3, substeps: 1, integrator: Integrator::Rk4, limits: InputLimits::default() }
+    }
+}
+
+impl StepConfig {
+    /// Check the settings: `0 < dt ≤ 1 s`, `1 ≤ substeps ≤ 10000`.
+    pub fn validate(&self) -> Result<(), StepError> {
+        if !(self.dt.is_finite() && self.dt > 0.0 && self.dt <= 1.0) {
+            return Err(StepError::Config("dt must be finite, > 0 and <= 1 s"));
+        }
+        if self.substeps == 0 || self.substeps > 10_000 {
+            return Err(StepError::Config("substeps must be between 1 and 10000"));
+        }
+        let l = &self.limits;
+        if [l.max_torque, l.max_road_height, l.max_road_rate].iter().any(|v| !(v.is_finite() && *v > 0.0)) {
+            return Err(StepError::Config("input limits must be finite and > 0"));
+        }
+        Ok(())
+    }
+
+    /// Integrator step `dt / substeps` [s].
+    pub fn substep(&self) -> f64 {
+        self.dt / self.substeps as f64
+    }
+}
+
+/// Why a step was refused. The plant is unchanged after any of these.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum StepError {
+    /// The input is non-finite or out of range.
+    Input(InputError),
+    /// The step would produce a non-finite state; index in `(q, q̇, s)` order.
+    NonFiniteState(usize),
+    /// The model could not be evaluated.
+    Dynamics(DynamicsError),
+    /// Bad step settings or initial state.
+    Config(&'static str),
+}
+
+impl fmt::Display for StepError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            StepError::Input(e) => write!(f, "input refused: {e}"),
+            StepError::NonFiniteState(i) => write!(f, "step refused: state entry {i} would become non-finite"),
+            StepError::Dynamics(e) => write!(f, "step refused: {e}"),
+            StepError::Config(why) => write!(f, "invalid configuration: {why}"),
+        }
+    }
+}
+
+impl core::error::Error for StepError {}
+
+impl From<DynamicsError> for StepError {
+    fn from(e: DynamicsError) -> Self {
+        StepError::Dynamics(e)
+    }
+}
+
+/// A model that advances by fixed steps: the nonlinear `Simulator` or the
+/// linearized `LinearPlant`. States and outputs are absolute values.
+pub trait Plant {
+    /// Advance one step `dt` with `input` held. On `Err` nothing changes.
+    fn step(&mut self, input: &Input) -> Result<(), StepError>;
+    /// Current state.
+    fn state(&self) -> &State;
+    /// Outputs at the current state (with the input of the last step).
+    fn outputs(&self) -> &Outputs;
+    /// Simulated time [s].
+    fn time(&self) -> f64 {
+        self.outputs().time
+    }
+    /// Step settings.
+    fn config(&self) -> &StepConfig;
+}
+
+/// The nonlinear model advanced by a fixed-step integrator.
+#[derive(Clone, Debug)]
+pub struct Simulator {
+    model: Model,
+    config: StepConfig,
+    state: State,
+    start_time: f64,
+    steps: u64,
+    /// Input of the last step and the evaluation at `state` with it.
+    last: (Input, Evaluation),
+    outputs: Outputs,
+}
+
+impl Simulator {
+    /// Start at `state` (time 0) with the input `input` in effect.
+    pub fn new(model: Model, config: StepConfig, state: State, input: Input) -> Result<Simulator, StepError> {
+        config.validate()?;
+        if let Some(i) = state.first_non_finite() {
+            return Err(StepError::NonFiniteState(i));
+        }
+        input.check(&config.limits).map_err(StepError::Input)?;
+        let eval = model.evaluate(&state, &input, ContactLaw::Unilateral)?;
+        let outputs = Outputs::new(&model, &state, &eval, 0.0, 0);
+        Ok(Simulator { model, config, state, start_time: 0.0, steps: 0, last: (input, eval), outputs })
+    }
+
+    /// The model.
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+
+    /// Steps taken.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// Replace the state (and restart the clock at `time`), e.g. after a reset.
+    pub fn reset(&mut self, state: State, input: Input, time: f64) -> Result<(), StepError> {
+        let fresh = Simulator::new(self.model, self.config, state, input)?;
+        if !time.is_finite() {
+            return Err(StepError::Config("time must be finite"));
+        }
+        *self = Simulator { start_time: time, ..fresh };
+        self.outputs.time = time;
+        Ok(())
+    }
+
+    /// The evaluation at the current state with the last input.
+    pub fn evaluation(&self) -> &Evaluation {
+        &self.last.1
+    }
+}
+
+impl Plant for Simulator {
+    fn step(&mut self, input: &Input) -> Result<(), StepError> {
+        input.check(&self.config.limits).map_err(StepError::Input)?;
+        let h = self.config.substep();
+        let method = self.config.integrator;
+        let (last_input, last_eval) = &self.last;
+        // First-same-as-last: the evaluation that produced the outputs is the
+        // first stage of this step when the input did not change.
+        let mut first = (last_input == input).then(|| Rate::of(&self.state, last_eval));
+        let mut next = self.state;
+        for _ in 0..self.config.substeps {
+            next = advance_by(method, &self.model, &next, input, h, first.take())?;
+            if let Some(i) = next.first_non_finite() {
+                return Err(StepError::NonFiniteState(i));
+            }
+        }
+        let eval = self.model.evaluate(&next, input, ContactLaw::Unilateral)?;
+        let steps = self.steps + 1;
+        let time = self.start_time + steps as f64 * self.config.dt;
+        self.outputs = Outputs::new(&self.model, &next, &eval, time, steps);
+        self.state = next;
+        self.steps = steps;
+        self.last = (*input, eval);
+        Ok(())
+    }
+
+    fn state(&self) -> &State {
+        &self.state
+    }
+
+    fn outputs(&self) -> &Outputs {
+        &self.outputs
+    }
+
+    fn config(&self) -> &StepConfig {
+        &self.config
+    }
+}
