@@ -32,7 +32,10 @@ pub struct EquilibriumOptions {
 
 impl Default for EquilibriumOptions {
     fn default() -> Self {
-        EquilibriumOptions { max_iterations: 200, tolerance: 1e-7 }
+        EquilibriumOptions {
+            max_iterations: 200,
+            tolerance: 1e-7,
+        }
     }
 }
 
@@ -120,14 +123,22 @@ pub fn initial_position() -> [f64; NQ] {
 
 /// Map unknowns (every coordinate but `theta_wF`) to and from `q`.
 fn unknown_to_coord(i: usize) -> usize {
-    if i < THETA_WF { i } else { i + 1 }
+    if i < THETA_WF {
+        i
+    } else {
+        i + 1
+    }
 }
 
 impl Model {
     /// Static generalized force `Q − b` at rest (`q̇ = 0`, `u = 0`) with the
     /// contact held closed and sticking.
     pub fn static_force(&self, q: &[f64; NQ], s: &[f64; 2]) -> [f64; NQ] {
-        let state = State { q: *q, qd: [0.0; NQ], s: *s };
+        let state = State {
+            q: *q,
+            qd: [0.0; NQ],
+            s: *s,
+        };
         match self.evaluate(&state, &Input::default(), ContactLaw::ClosedSticking) {
             Ok(e) => e.net_force,
             Err(_) => [f64::NAN; NQ],
@@ -141,7 +152,11 @@ impl Model {
 
     /// Find the static equilibrium from the guess `q0` (`theta_wF` is held
     /// at `q0[3]`).
-    pub fn equilibrium(&self, q0: &[f64; NQ], options: &EquilibriumOptions) -> Result<Equilibrium, EquilibriumError> {
+    pub fn equilibrium(
+        &self,
+        q0: &[f64; NQ],
+        options: &EquilibriumOptions,
+    ) -> Result<Equilibrium, EquilibriumError> {
         if let Some(i) = q0.iter().position(|v| !v.is_finite()) {
             return Err(EquilibriumError::NonFiniteGuess(i));
         }
@@ -164,9 +179,15 @@ impl Model {
                 let (mut qp, mut qm) = (q, q);
                 qp[c] += h;
                 qm[c] -= h;
-                jac.set_column(j, &((self.residual(&qp, &s) - self.residual(&qm, &s)) / (2.0 * h)));
+                jac.set_column(
+                    j,
+                    &((self.residual(&qp, &s) - self.residual(&qm, &s)) / (2.0 * h)),
+                );
             }
-            let step = jac.lu().solve(&(-r)).ok_or(EquilibriumError::SingularJacobian { iteration })?;
+            let step = jac
+                .lu()
+                .solve(&(-r))
+                .ok_or(EquilibriumError::SingularJacobian { iteration })?;
             // Backtracking on ½‖r‖² (Armijo with the Newton direction).
             let merit = 0.5 * r.norm_squared();
             let mut lambda = 1.0;
@@ -176,7 +197,9 @@ impl Model {
                     trial[unknown_to_coord(j)] += lambda * step[j];
                 }
                 let rt = self.residual(&trial, &s);
-                if rt.iter().all(|v| v.is_finite()) && 0.5 * rt.norm_squared() <= (1.0 - 1e-4 * lambda) * merit {
+                if rt.iter().all(|v| v.is_finite())
+                    && 0.5 * rt.norm_squared() <= (1.0 - 1e-4 * lambda) * merit
+                {
                     break Some((trial, rt));
                 }
                 lambda *= 0.5;
@@ -189,17 +212,35 @@ impl Model {
                     q = trial;
                     r = rt;
                 }
-                None => return Err(EquilibriumError::Stalled { iteration, residual: norm(&r) }),
+                None => {
+                    return Err(EquilibriumError::Stalled {
+                        iteration,
+                        residual: norm(&r),
+                    })
+                }
             }
         }
         if norm(&r) <= options.tolerance {
             return self.accept(q, s, options.max_iterations, norm(&r));
         }
-        Err(EquilibriumError::NotConverged { iterations: options.max_iterations, residual: norm(&r) })
+        Err(EquilibriumError::NotConverged {
+            iterations: options.max_iterations,
+            residual: norm(&r),
+        })
     }
 
-    fn accept(&self, q: [f64; NQ], s: [f64; 2], iterations: u32, residual: f64) -> Result<Equilibrium, EquilibriumError> {
-        let state = State { q, qd: [0.0; NQ], s };
+    fn accept(
+        &self,
+        q: [f64; NQ],
+        s: [f64; 2],
+        iterations: u32,
+        residual: f64,
+    ) -> Result<Equilibrium, EquilibriumError> {
+        let state = State {
+            q,
+            qd: [0.0; NQ],
+            s,
+        };
         let eval = self
             .evaluate(&state, &Input::default(), ContactLaw::Unilateral)
             .map_err(|_| EquilibriumError::NonFinite)?;
@@ -209,7 +250,12 @@ impl Model {
             }
         }
         let normal_forces = [eval.contacts[0].normal_force, eval.contacts[1].normal_force];
-        Ok(Equilibrium { state, iterations, residual, normal_forces })
+        Ok(Equilibrium {
+            state,
+            iterations,
+            residual,
+            normal_forces,
+        })
     }
 
     /// Stiffness `K = −∂(Q − b)/∂q` over all 11 coordinates at rest at `state`
@@ -221,7 +267,10 @@ impl Model {
             let (mut qp, mut qm) = (state.q, state.q);
             qp[j] += h;
             qm[j] -= h;
-            let (fp, fm) = (self.static_force(&qp, &state.s), self.static_force(&qm, &state.s));
+            let (fp, fm) = (
+                self.static_force(&qp, &state.s),
+                self.static_force(&qm, &state.s),
+            );
             for i in 0..NQ {
                 k[(i, j)] = -(fp[i] - fm[i]) / (2.0 * h);
             }
@@ -253,12 +302,18 @@ impl Stability {
         let eig = SymmetricEigen::try_new(sym, 1e-14, 1000)?;
         let mut eigenvalues: [f64; NQ] = core::array::from_fn(|i| eig.eigenvalues[i]);
         eigenvalues.sort_unstable_by(|a, b| a.total_cmp(b));
-        let rolling_index = (0..NQ).min_by(|&a, &b| eigenvalues[a].abs().total_cmp(&eigenvalues[b].abs()))?;
+        let rolling_index =
+            (0..NQ).min_by(|&a, &b| eigenvalues[a].abs().total_cmp(&eigenvalues[b].abs()))?;
         let scale = eigenvalues.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         let stable = eigenvalues
             .iter()
             .enumerate()
             .all(|(i, &v)| i == rolling_index || v > 1e-9 * scale);
-        Some(Stability { eigenvalues, rolling_index, asymmetry, stable })
+        Some(Stability {
+            eigenvalues,
+            rolling_index,
+            asymmetry,
+            stable,
+        })
     }
 }

@@ -27,8 +27,11 @@ pub enum Integrator {
 
 impl Integrator {
     /// All methods.
-    pub const ALL: [Integrator; 3] =
-        [Integrator::Rk4, Integrator::SemiImplicitEuler, Integrator::LinearlyImplicitEuler];
+    pub const ALL: [Integrator; 3] = [
+        Integrator::Rk4,
+        Integrator::SemiImplicitEuler,
+        Integrator::LinearlyImplicitEuler,
+    ];
 
     /// Short name used on the command line.
     pub const fn name(self) -> &'static str {
@@ -43,7 +46,9 @@ impl Integrator {
     pub fn from_name(name: &str) -> Option<Integrator> {
         match name {
             "rk4" => Some(Integrator::Rk4),
-            "semi-implicit-euler" | "euler" | "symplectic-euler" => Some(Integrator::SemiImplicitEuler),
+            "semi-implicit-euler" | "euler" | "symplectic-euler" => {
+                Some(Integrator::SemiImplicitEuler)
+            }
             "linearly-implicit-euler" | "implicit" | "rosenbrock-euler" => {
                 Some(Integrator::LinearlyImplicitEuler)
             }
@@ -63,7 +68,11 @@ pub(crate) struct Rate {
 impl Rate {
     #[inline(always)]
     pub fn of(state: &State, eval: &Evaluation) -> Rate {
-        Rate { qd: state.qd, qdd: eval.qdd, sdot: eval.sdot }
+        Rate {
+            qd: state.qd,
+            qdd: eval.qdd,
+            sdot: eval.sdot,
+        }
     }
 }
 
@@ -157,7 +166,13 @@ fn rate_vector(r: &Rate) -> SVector<f64, NZ> {
     })
 }
 
-fn linearly_implicit(model: &Model, state: &State, input: &Input, h: f64, k1: &Rate) -> Result<State, DynamicsError> {
+fn linearly_implicit(
+    model: &Model,
+    state: &State,
+    input: &Input,
+    h: f64,
+    k1: &Rate,
+) -> Result<State, DynamicsError> {
     let z = to_vector(state);
     let f0 = rate_vector(k1);
     let mut jac = SMatrix::<f64, NZ, NZ>::zeros();
@@ -169,6 +184,9 @@ fn linearly_implicit(model: &Model, state: &State, input: &Input, h: f64, k1: &R
         jac.set_column(j, &((fp - f0) / step));
     }
     let system = SMatrix::<f64, NZ, NZ>::identity() - jac * h;
-    let delta = system.lu().solve(&(f0 * h)).ok_or(DynamicsError::SingularSystem)?;
+    let delta = system
+        .lu()
+        .solve(&(f0 * h))
+        .ok_or(DynamicsError::SingularSystem)?;
     Ok(from_vector(&(z + delta)))
 }

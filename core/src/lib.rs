@@ -40,7 +40,10 @@ pub mod state;
 pub use coords::{Axle, NQ, NS, NU, NZ};
 pub use equilibrium::{Equilibrium, EquilibriumError, EquilibriumOptions, Stability};
 pub use integrator::Integrator;
-pub use model::{Contact, ContactLaw, ContactRegime, DynamicsError, Energy, Evaluation, ForceElement, MassMatrix, Model};
+pub use model::{
+    Contact, ContactLaw, ContactRegime, DynamicsError, Energy, Evaluation, ForceElement,
+    MassMatrix, Model,
+};
 pub use outputs::{Channel, Outputs, N_CHANNELS};
 pub use params::{ParamError, Params};
 pub use simulator::{Plant, Simulator, StepConfig, StepError};

@@ -151,7 +151,10 @@ impl Params {
                 *slot = value;
                 Ok(())
             }
-            None => Err(ParamError { field: "(unknown)", reason: "is not a parameter name" }),
+            None => Err(ParamError {
+                field: "(unknown)",
+                reason: "is not a parameter name",
+            }),
         }
     }
 
@@ -160,7 +163,12 @@ impl Params {
     pub fn validate(&self) -> Result<(), ParamError> {
         for info in Self::FIELDS {
             let value = self.get(info.name).unwrap_or(f64::NAN);
-            let fail = |reason| Err(ParamError { field: info.name, reason });
+            let fail = |reason| {
+                Err(ParamError {
+                    field: info.name,
+                    reason,
+                })
+            };
             if !value.is_finite() {
                 return fail("must be finite");
             }
@@ -177,7 +185,10 @@ impl Params {
             }
         }
         if self.psi_bump >= core::f64::consts::FRAC_PI_2 {
-            return Err(ParamError { field: "psi_bump", reason: "must be < pi/2 rad" });
+            return Err(ParamError {
+                field: "psi_bump",
+                reason: "must be < pi/2 rad",
+            });
         }
         Ok(())
     }
@@ -213,7 +224,13 @@ mod tests {
         for (name, value, reason) in cases {
             let mut p = Params::default();
             p.set(name, value).unwrap();
-            assert_eq!(p.validate(), Err(ParamError { field: name, reason }));
+            assert_eq!(
+                p.validate(),
+                Err(ParamError {
+                    field: name,
+                    reason
+                })
+            );
         }
     }
 }

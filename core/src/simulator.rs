@@ -27,7 +27,12 @@ pub struct StepConfig {
 
 impl Default for StepConfig {
     fn default() -> Self {
-        StepConfig { dt: 1e-3, substeps: 1, integrator: Integrator::Rk4, limits: InputLimits::default() }
+        StepConfig {
+            dt: 1e-3,
+            substeps: 1,
+            integrator: Integrator::Rk4,
+            limits: InputLimits::default(),
+        }
     }
 }
 
@@ -41,7 +46,10 @@ impl StepConfig {
             return Err(StepError::Config("substeps must be between 1 and 10000"));
         }
         let l = &self.limits;
-        if [l.max_torque, l.max_road_height, l.max_road_rate].iter().any(|v| !(v.is_finite() && *v > 0.0)) {
+        if [l.max_torque, l.max_road_height, l.max_road_rate]
+            .iter()
+            .any(|v| !(v.is_finite() && *v > 0.0))
+        {
             return Err(StepError::Config("input limits must be finite and > 0"));
         }
         Ok(())
@@ -71,7 +79,9 @@ impl fmt::Display for StepError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             StepError::Input(e) => write!(f, "input refused: {e}"),
-            StepError::NonFiniteState(i) => write!(f, "step refused: state entry {i} would become non-finite"),
+            StepError::NonFiniteState(i) => {
+                write!(f, "step refused: state entry {i} would become non-finite")
+            }
             StepError::Dynamics(e) => write!(f, "step refused: {e}"),
             StepError::Config(why) => write!(f, "invalid configuration: {why}"),
         }
@@ -118,7 +128,12 @@ pub struct Simulator {
 
 impl Simulator {
     /// Start at `state` (time 0) with the input `input` in effect.
-    pub fn new(model: Model, config: StepConfig, state: State, input: Input) -> Result<Simulator, StepError> {
+    pub fn new(
+        model: Model,
+        config: StepConfig,
+        state: State,
+        input: Input,
+    ) -> Result<Simulator, StepError> {
         config.validate()?;
         if let Some(i) = state.first_non_finite() {
             return Err(StepError::NonFiniteState(i));
@@ -126,7 +141,15 @@ impl Simulator {
         input.check(&config.limits).map_err(StepError::Input)?;
         let eval = model.evaluate(&state, &input, ContactLaw::Unilateral)?;
         let outputs = Outputs::new(&model, &state, &eval, 0.0, 0);
-        Ok(Simulator { model, config, state, start_time: 0.0, steps: 0, last: (input, eval), outputs })
+        Ok(Simulator {
+            model,
+            config,
+            state,
+            start_time: 0.0,
+            steps: 0,
+            last: (input, eval),
+            outputs,
+        })
     }
 
     /// The model.
@@ -145,7 +168,10 @@ impl Simulator {
         if !time.is_finite() {
             return Err(StepError::Config("time must be finite"));
         }
-        *self = Simulator { start_time: time, ..fresh };
+        *self = Simulator {
+            start_time: time,
+            ..fresh
+        };
         self.outputs.time = time;
         Ok(())
     }

@@ -20,14 +20,22 @@ impl State {
     /// A state at rest at `q` with the anchors placed so that the tread is
     /// undeflected (`e = 0`), as at the start of a run.
     pub fn at_rest(model: &crate::Model, q: [f64; NQ]) -> State {
-        let mut state = State { q, qd: [0.0; NQ], s: [0.0; NS] };
+        let mut state = State {
+            q,
+            qd: [0.0; NQ],
+            s: [0.0; NS],
+        };
         state.s = model.relaxed_anchors(&state.q);
         state
     }
 
     /// Index of the first non-finite entry in `(q, q̇, s)` order, if any.
     pub fn first_non_finite(&self) -> Option<usize> {
-        self.q.iter().chain(&self.qd).chain(&self.s).position(|v| !v.is_finite())
+        self.q
+            .iter()
+            .chain(&self.qd)
+            .chain(&self.s)
+            .position(|v| !v.is_finite())
     }
 }
 
@@ -46,7 +54,11 @@ pub struct Input {
 impl Input {
     /// Rear-wheel drive with torque `t_r` [N·m] on a flat road.
     pub const fn rear_torque(t_r: f64) -> Input {
-        Input { torque: [0.0, t_r], road_height: [0.0; 2], road_rate: [0.0; 2] }
+        Input {
+            torque: [0.0, t_r],
+            road_height: [0.0; 2],
+            road_rate: [0.0; 2],
+        }
     }
 
     /// As the vector `u = (T_F, T_R, eta_F, eta_R, η̇_F, η̇_R)`.
@@ -63,7 +75,11 @@ impl Input {
 
     /// From the vector `u = (T_F, T_R, eta_F, eta_R, η̇_F, η̇_R)`.
     pub const fn from_array(u: [f64; NU]) -> Input {
-        Input { torque: [u[0], u[1]], road_height: [u[2], u[3]], road_rate: [u[4], u[5]] }
+        Input {
+            torque: [u[0], u[1]],
+            road_height: [u[2], u[3]],
+            road_rate: [u[4], u[5]],
+        }
     }
 
     /// Torque on one axle [N·m].
@@ -80,10 +96,16 @@ impl Input {
                 _ => limits.max_road_rate,
             };
             if !value.is_finite() {
-                return Err(InputError { index, kind: InputErrorKind::NonFinite });
+                return Err(InputError {
+                    index,
+                    kind: InputErrorKind::NonFinite,
+                });
             }
             if value.abs() > limit {
-                return Err(InputError { index, kind: InputErrorKind::OutOfRange { limit } });
+                return Err(InputError {
+                    index,
+                    kind: InputErrorKind::OutOfRange { limit },
+                });
             }
         }
         Ok(())
@@ -104,7 +126,11 @@ pub struct InputLimits {
 
 impl Default for InputLimits {
     fn default() -> Self {
-        InputLimits { max_torque: 5000.0, max_road_height: 1.0, max_road_rate: 50.0 }
+        InputLimits {
+            max_torque: 5000.0,
+            max_road_height: 1.0,
+            max_road_rate: 50.0,
+        }
     }
 }
 
@@ -133,8 +159,14 @@ pub enum InputErrorKind {
 
 impl fmt::Display for InputError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let name = crate::coords::INPUT_NAMES.get(self.index).copied().unwrap_or("?");
-        let unit = crate::coords::INPUT_UNITS.get(self.index).copied().unwrap_or("");
+        let name = crate::coords::INPUT_NAMES
+            .get(self.index)
+            .copied()
+            .unwrap_or("?");
+        let unit = crate::coords::INPUT_UNITS
+            .get(self.index)
+            .copied()
+            .unwrap_or("");
         match self.kind {
             InputErrorKind::NonFinite => write!(f, "input {name} is not finite"),
             InputErrorKind::OutOfRange { limit } => {

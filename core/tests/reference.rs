@@ -13,7 +13,11 @@ fn array<const N: usize>(v: &Value) -> [f64; N] {
 fn reference() -> (State, Input, Value) {
     let text = include_str!("data/reference-state.json");
     let v: Value = serde_json::from_str(text).unwrap();
-    let state = State { q: array(&v["q"]), qd: array(&v["qd"]), s: array(&v["s"]) };
+    let state = State {
+        q: array(&v["q"]),
+        qd: array(&v["qd"]),
+        s: array(&v["s"]),
+    };
     let input = Input::from_array(array(&v["u"]));
     (state, input, v)
 }
@@ -31,7 +35,12 @@ fn mass_matrix_matches_symbolic_derivation() {
     for i in 0..NQ {
         let row: [f64; NQ] = array(&v["mass_matrix"][i]);
         for j in 0..NQ {
-            assert!(rel_err(m[(i, j)], row[j], scale) < 1e-13, "M[{i}][{j}] = {} vs {}", m[(i, j)], row[j]);
+            assert!(
+                rel_err(m[(i, j)], row[j], scale) < 1e-13,
+                "M[{i}][{j}] = {} vs {}",
+                m[(i, j)],
+                row[j]
+            );
         }
     }
 }
@@ -40,15 +49,32 @@ fn mass_matrix_matches_symbolic_derivation() {
 fn accelerations_and_anchor_rates_match_symbolic_derivation() {
     let (state, input, v) = reference();
     let model = Model::new(Params::default()).unwrap();
-    let eval = model.evaluate(&state, &input, ContactLaw::Unilateral).unwrap();
-    assert!(eval.contacts.iter().all(|c| c.regime == ContactRegime::Sliding), "reference has both tires sliding");
+    let eval = model
+        .evaluate(&state, &input, ContactLaw::Unilateral)
+        .unwrap();
+    assert!(
+        eval.contacts
+            .iter()
+            .all(|c| c.regime == ContactRegime::Sliding),
+        "reference has both tires sliding"
+    );
     let qdd: [f64; NQ] = array(&v["qdd"]);
     let sdot: [f64; 2] = array(&v["sdot"]);
     for i in 0..NQ {
         let scale = qdd[i].abs().max(1.0);
-        assert!(rel_err(eval.qdd[i], qdd[i], scale) < 1e-11, "qdd[{i}] = {} vs {}", eval.qdd[i], qdd[i]);
+        assert!(
+            rel_err(eval.qdd[i], qdd[i], scale) < 1e-11,
+            "qdd[{i}] = {} vs {}",
+            eval.qdd[i],
+            qdd[i]
+        );
     }
     for i in 0..2 {
-        assert!(rel_err(eval.sdot[i], sdot[i], sdot[i].abs()) < 1e-11, "sdot[{i}] = {} vs {}", eval.sdot[i], sdot[i]);
+        assert!(
+            rel_err(eval.sdot[i], sdot[i], sdot[i].abs()) < 1e-11,
+            "sdot[{i}] = {} vs {}",
+            eval.sdot[i],
+            sdot[i]
+        );
     }
 }

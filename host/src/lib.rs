@@ -1,1 +1,10 @@
+//! # halfcar-host
+//!
+//! Everything that runs `halfcar-core` on a Linux host: the `halfcar`
+//! command line (`cli`, `commands`), scenarios (`scenario`), recorded time
+//! series (`trace`).
 
+pub mod cli;
+pub mod commands;
+pub mod scenario;
+pub mod trace;

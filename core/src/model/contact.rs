@@ -90,7 +90,11 @@ impl Contact {
                 c.regime = ContactRegime::Sticking;
             }
             ContactLaw::Unilateral => {
-                c.normal_force = if penetration > 0.0 { elastic.max(0.0) } else { 0.0 };
+                c.normal_force = if penetration > 0.0 {
+                    elastic.max(0.0)
+                } else {
+                    0.0
+                };
                 if c.normal_force <= 0.0 {
                     c.anchor_rate = slip_velocity + (p.k_x / p.c_x) * tread_deflection;
                 } else if libm::fabs(trial) <= p.mu * c.normal_force {

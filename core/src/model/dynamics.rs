@@ -61,7 +61,10 @@ impl MassMatrix {
                 m[(i, j)] = m[(j, i)];
             }
         }
-        MassMatrix { dense: m, diagonal: [p.j_w, p.j_w, p.j_t, p.j_t, p.m_t, p.m_t] }
+        MassMatrix {
+            dense: m,
+            diagonal: [p.j_w, p.j_w, p.j_t, p.j_t, p.m_t, p.m_t],
+        }
     }
 
     /// The full 11×11 matrix.
@@ -124,7 +127,9 @@ pub enum DynamicsError {
 impl fmt::Display for DynamicsError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            DynamicsError::SingularMassMatrix => f.write_str("mass matrix is not positive definite"),
+            DynamicsError::SingularMassMatrix => {
+                f.write_str("mass matrix is not positive definite")
+            }
             DynamicsError::SingularSystem => f.write_str("implicit step: I - h*J is singular"),
             DynamicsError::NonFinite(i) => write!(f, "derivative {i} of (qdd, sdot) is not finite"),
         }
@@ -152,7 +157,13 @@ pub struct Evaluation {
 impl Model {
     /// The tire contacts at `(state, input)`.
     #[inline]
-    pub(crate) fn contacts(&self, kin: &Kinematics, state: &State, input: &Input, law: ContactLaw) -> [Contact; 2] {
+    pub(crate) fn contacts(
+        &self,
+        kin: &Kinematics,
+        state: &State,
+        input: &Input,
+        law: ContactLaw,
+    ) -> [Contact; 2] {
         let (q, qd) = (&state.q, &state.qd);
         Axle::ALL.map(|axle| {
             let (i, t, k) = (axle.tire_height(), axle.tire_angle(), axle.index());
@@ -172,10 +183,23 @@ impl Model {
     }
 
     /// Generalized force of one element at `(state, input)` [N or N·m per coordinate].
-    pub fn element_force(&self, element: ForceElement, state: &State, input: &Input, law: ContactLaw) -> [f64; NQ] {
+    pub fn element_force(
+        &self,
+        element: ForceElement,
+        state: &State,
+        input: &Input,
+        law: ContactLaw,
+    ) -> [f64; NQ] {
         let kin = Kinematics::new(self, &state.q, &state.qd);
         let contacts = self.contacts(&kin, state, input, law);
-        let cx = Context { model: self, q: &state.q, qd: &state.qd, input, kin: &kin, contacts: &contacts };
+        let cx = Context {
+            model: self,
+            q: &state.q,
+            qd: &state.qd,
+            input,
+            kin: &kin,
+            contacts: &contacts,
+        };
         let mut loads = Loads::default();
         loads.add(element, &cx);
         loads.project(self, &kin)
@@ -188,21 +212,42 @@ impl Model {
 
     /// Evaluate the model: kinematics, contacts, forces, `M`, `q̈` and `ṡ`.
     #[inline]
-    pub fn evaluate(&self, state: &State, input: &Input, law: ContactLaw) -> Result<Evaluation, DynamicsError> {
+    pub fn evaluate(
+        &self,
+        state: &State,
+        input: &Input,
+        law: ContactLaw,
+    ) -> Result<Evaluation, DynamicsError> {
         let kin = Kinematics::new(self, &state.q, &state.qd);
         let contacts = self.contacts(&kin, state, input, law);
-        let cx = Context { model: self, q: &state.q, qd: &state.qd, input, kin: &kin, contacts: &contacts };
+        let cx = Context {
+            model: self,
+            q: &state.q,
+            qd: &state.qd,
+            input,
+            kin: &kin,
+            contacts: &contacts,
+        };
         let mut loads = Loads::default();
         for element in ForceElement::ALL {
             loads.add(element, &cx);
         }
         let net_force = loads.project(self, &kin);
         let mass = MassMatrix::new(self, &kin);
-        let qdd = mass.solve(&net_force).ok_or(DynamicsError::SingularMassMatrix)?;
+        let qdd = mass
+            .solve(&net_force)
+            .ok_or(DynamicsError::SingularMassMatrix)?;
         let sdot = [contacts[0].anchor_rate, contacts[1].anchor_rate];
         if let Some(i) = qdd.iter().chain(&sdot).position(|v| !v.is_finite()) {
             return Err(DynamicsError::NonFinite(i));
         }
-        Ok(Evaluation { kin, contacts, mass, net_force, qdd, sdot })
+        Ok(Evaluation {
+            kin,
+            contacts,
+            mass,
+            net_force,
+            qdd,
+            sdot,
+        })
     }
 }

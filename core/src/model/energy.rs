@@ -29,7 +29,12 @@ impl Energy {
 
 impl Model {
     /// Gravity plus elastic potential at `state` with the contacts given [J].
-    pub(crate) fn potential(&self, state: &State, kin: &Kinematics, contacts: &[Contact; 2]) -> (f64, f64) {
+    pub(crate) fn potential(
+        &self,
+        state: &State,
+        kin: &Kinematics,
+        contacts: &[Contact; 2],
+    ) -> (f64, f64) {
         let p = self.params();
         let q = &state.q;
         let mut gravity = p.m_f * p.g * q[Y_F];
@@ -38,7 +43,8 @@ impl Model {
             let k = kin.axle(axle);
             let c = self.axle(axle);
             let link_com_y = k.hub[1] - 0.5 * c.length * k.e[1];
-            gravity += p.g * (p.m_l * link_com_y + p.m_w * k.hub[1] + p.m_t * q[axle.tire_height()]);
+            gravity +=
+                p.g * (p.m_l * link_com_y + p.m_w * k.hub[1] + p.m_t * q[axle.tire_height()]);
             let spring = k.psi + c.psi_pre;
             elastic += 0.5 * c.k_s * spring * spring;
             let beyond = libm::fabs(k.psi) - p.psi_bump;
@@ -62,6 +68,10 @@ impl Model {
         let mv = eval.mass.mul(&state.qd);
         let kinetic = 0.5 * state.qd.iter().zip(&mv).map(|(a, b)| a * b).sum::<f64>();
         let (gravity, elastic) = self.potential(state, &eval.kin, &eval.contacts);
-        Energy { kinetic, gravity, elastic }
+        Energy {
+            kinetic,
+            gravity,
+            elastic,
+        }
     }
 }

@@ -154,7 +154,8 @@ impl Loads {
                 for axle in Axle::ALL {
                     let kin = cx.kin.axle(axle);
                     let i = axle.tire_height();
-                    let force = p.k_r * (kin.hub[1] - cx.q[i]) + p.c_r * (kin.hub_vel[1] - cx.qd[i]);
+                    let force =
+                        p.k_r * (kin.hub[1] - cx.q[i]) + p.c_r * (kin.hub_vel[1] - cx.qd[i]);
                     let a = &mut self.axles[axle.index()];
                     a.tire_vertical += force;
                     a.hub[1] -= force;
@@ -203,7 +204,10 @@ impl Loads {
             ForceElement::Wings => {
                 if p.wings {
                     let ahead = v.max(0.0);
-                    for (w, c_l, c_d) in [([p.w_f_x, p.w_f_y], p.c_l_f, p.c_d_f), ([p.w_r_x, p.w_r_y], p.c_l_r, p.c_d_r)] {
+                    for (w, c_l, c_d) in [
+                        ([p.w_f_x, p.w_f_y], p.c_l_f, p.c_d_f),
+                        ([p.w_r_x, p.w_r_y], p.c_l_r, p.c_d_r),
+                    ] {
                         let arm = cx.kin.frame_vector(w);
                         let force = [-c_d * v * libm::fabs(v), -c_l * ahead * ahead];
                         self.frame_force[0] += force[0];
@@ -221,7 +225,10 @@ impl Loads {
                     let l = cx.model.axle(axle).length;
                     let b2 = kin.beta_dot * kin.beta_dot;
                     let acc = |arm: f64| {
-                        [-w2 * kin.a[0] - b2 * arm * kin.e[0], -w2 * kin.a[1] - b2 * arm * kin.e[1]]
+                        [
+                            -w2 * kin.a[0] - b2 * arm * kin.e[0],
+                            -w2 * kin.a[1] - b2 * arm * kin.e[1],
+                        ]
                     };
                     let (link, hub) = (acc(0.5 * l), acc(l));
                     let a = &mut self.axles[axle.index()];

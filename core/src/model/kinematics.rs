@@ -87,7 +87,12 @@ impl Kinematics {
                 psi_dot: sign * (beta_dot - theta_dot),
             }
         });
-        Kinematics { pitch_sin: s, pitch_cos: c, pitch_rate: theta_dot, axles }
+        Kinematics {
+            pitch_sin: s,
+            pitch_cos: c,
+            pitch_rate: theta_dot,
+            axles,
+        }
     }
 
     #[inline(always)]

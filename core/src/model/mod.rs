@@ -44,12 +44,30 @@ impl Model {
     /// Validate `params` and build the model.
     pub fn new(params: Params) -> Result<Model, ParamError> {
         params.validate()?;
-        let axle = |hinge, length, k_s, c_s, psi_pre| AxleConstants { hinge, length, k_s, c_s, psi_pre };
+        let axle = |hinge, length, k_s, c_s, psi_pre| AxleConstants {
+            hinge,
+            length,
+            k_s,
+            c_s,
+            psi_pre,
+        };
         Ok(Model {
             params,
             axles: [
-                axle([params.h_f_x, params.h_f_y], params.l_f, params.k_s_f, params.c_s_f, params.psi_pre_f),
-                axle([params.h_r_x, params.h_r_y], params.l_r, params.k_s_r, params.c_s_r, params.psi_pre_r),
+                axle(
+                    [params.h_f_x, params.h_f_y],
+                    params.l_f,
+                    params.k_s_f,
+                    params.c_s_f,
+                    params.psi_pre_f,
+                ),
+                axle(
+                    [params.h_r_x, params.h_r_y],
+                    params.l_r,
+                    params.k_s_r,
+                    params.c_s_r,
+                    params.psi_pre_r,
+                ),
             ],
         })
     }
@@ -68,5 +86,16 @@ impl Model {
     pub fn relaxed_anchors(&self, q: &[f64; NQ]) -> [f64; NS] {
         let kin = Kinematics::new(self, q, &[0.0; NQ]);
         Axle::ALL.map(|axle| kin.axle(axle).hub[0] + self.params.r0 * q[axle.tire_angle()])
+    }
+}
+
+impl Model {
+    /// Horizontal position `x_tk` [m] and velocity `ẋ_tk` [m/s] of each tire
+    /// centre (the hub's), `[front, rear]`: where a road profile is read.
+    pub fn tire_x(&self, state: &crate::State) -> ([f64; 2], [f64; 2]) {
+        let kin = Kinematics::new(self, &state.q, &state.qd);
+        let f = kin.axle(Axle::Front);
+        let r = kin.axle(Axle::Rear);
+        ([f.hub[0], r.hub[0]], [f.hub_vel[0], r.hub_vel[0]])
     }
 }

@@ -1,0 +1,41 @@
+//! The `halfcar` command line: one subcommand per job, each defined in
+//! `commands::<name>`.
+
+use crate::commands;
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+/// Real-time pitch-plane model of a formula-student car, for HIL testing.
+#[derive(Parser, Debug)]
+#[command(name = "halfcar", version, about, long_about = None, propagate_version = true)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Run the scenario offline, as fast as possible (default: the 300 N·m standing start).
+    Simulate(commands::simulate::Args),
+    /// Find the static equilibrium and judge its stability.
+    Equilibrium(commands::equilibrium::Args),
+    /// Evaluate the model at one state: M(q), every force element, q̈, ṡ, outputs.
+    Inspect(commands::inspect::Args),
+}
+
+/// Parse the arguments, run the command, map errors to a message and exit code 1.
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Simulate(args) => commands::simulate::run(args),
+        Command::Equilibrium(args) => commands::equilibrium::run(args),
+        Command::Inspect(args) => commands::inspect::run(args),
+    };
+    match result {
+        Ok(code) => code,
+        Err(err) => {
+            eprintln!("halfcar: error: {err:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,104 @@
+//! Options and helpers shared by the subcommands.
+
+use anyhow::{bail, Context, Result};
+use halfcar_core::{Model, Params};
+use std::path::Path;
+
+/// Options that choose the car.
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct ModelArgs {
+    /// Switch the wings on (MODEL.md element 9).
+    #[arg(long)]
+    pub wings: bool,
+}
+
+impl ModelArgs {
+    /// The parameters these options select.
+    pub fn params(&self) -> Result<Params> {
+        let mut params = Params::default();
+        params.wings |= self.wings;
+        Ok(params)
+    }
+
+    /// The validated model.
+    pub fn model(&self) -> Result<Model> {
+        let params = self.params()?;
+        Model::new(params).map_err(|e| anyhow::anyhow!("invalid parameters: {e}"))
+    }
+}
+
+/// Parse one number; also accepts `pi`, `-pi`, `pi/N`, `N*pi`, `N/M*pi`.
+pub fn parse_number(text: &str) -> Result<f64> {
+    let t = text.trim();
+    if let Ok(v) = t.parse::<f64>() {
+        if !v.is_finite() {
+            bail!("`{text}` is not a finite number");
+        }
+        return Ok(v);
+    }
+    let (sign, body) = match t.strip_prefix('-') {
+        Some(rest) => (-1.0, rest),
+        None => (1.0, t),
+    };
+    let pi = std::f64::consts::PI;
+    let value = if body == "pi" {
+        Some(pi)
+    } else if let Some(d) = body.strip_prefix("pi/") {
+        d.parse::<f64>().ok().map(|d| pi / d)
+    } else if let Some(f) = body.strip_suffix("*pi") {
+        f.parse::<f64>().ok().map(|f| f * pi)
+    } else {
+        None
+    };
+    match value {
+        Some(v) if v.is_finite() => Ok(sign * v),
+        _ => bail!("`{text}` is not a number (plain, or pi, pi/N, N*pi)"),
+    }
+}
+
+/// Parse a comma-separated list of exactly `N` numbers named `what`.
+pub fn parse_list<const N: usize>(text: &str, what: &str) -> Result<[f64; N]> {
+    let items: Vec<&str> = text.split(',').filter(|s| !s.trim().is_empty()).collect();
+    if items.len() != N {
+        bail!(
+            "{what} needs {N} comma-separated numbers, got {}",
+            items.len()
+        );
+    }
+    let mut out = [0.0; N];
+    for (slot, item) in out.iter_mut().zip(items) {
+        *slot = parse_number(item).with_context(|| format!("in {what}"))?;
+    }
+    Ok(out)
+}
+
+/// Create `dir` (and parents) if needed.
+pub fn ensure_dir(dir: &Path) -> Result<()> {
+    std::fs::create_dir_all(dir)
+        .with_context(|| format!("cannot create output folder {}", dir.display()))
+}
+
+/// Print `value` as pretty JSON on stdout.
+pub fn print_json(value: &serde_json::Value) -> Result<()> {
+    println!("{}", serde_json::to_string_pretty(value)?);
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_and_pi_forms_parse() {
+        let pi = std::f64::consts::PI;
+        assert_eq!(parse_number("0.25").unwrap(), 0.25);
+        assert_eq!(parse_number("pi").unwrap(), pi);
+        assert_eq!(parse_number("-pi/2").unwrap(), -pi / 2.0);
+        assert_eq!(parse_number("2*pi").unwrap(), 2.0 * pi);
+        assert!(parse_number("nan").is_err());
+        assert!(parse_number("inf").is_err());
+        assert!(parse_number("abc").is_err());
+        assert!(parse_list::<3>("1,2", "q").is_err());
+        assert_eq!(parse_list::<3>("1, 2,pi", "q").unwrap(), [1.0, 2.0, pi]);
+    }
+}

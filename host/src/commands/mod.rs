@@ -1,0 +1,6 @@
+//! One module per subcommand; `common` holds what they share.
+
+pub mod common;
+pub mod equilibrium;
+pub mod inspect;
+pub mod simulate;

@@ -1,0 +1,201 @@
+//! `halfcar simulate`: the scenario run offline as fast as possible, with a
+//! CSV of every channel and a summary (time to 80 km/h, final speed, …).
+
+use super::common::{ensure_dir, print_json, ModelArgs};
+use crate::scenario::Scenario;
+use crate::trace::Trace;
+use anyhow::{bail, Result};
+use halfcar_core::{Integrator, Model, Plant, Simulator};
+use serde_json::json;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Instant;
+
+/// 80 km/h in m/s.
+pub const SPEED_80_KMH: f64 = 80.0 / 3.6;
+
+#[derive(clap::Args, Debug, Clone)]
+pub struct Args {
+    #[command(flatten)]
+    pub model: ModelArgs,
+    /// Simulated duration [s].
+    #[arg(long, default_value_t = 60.0)]
+    pub duration: f64,
+    /// Model step [s].
+    #[arg(long, default_value_t = 1e-3)]
+    pub dt: f64,
+    /// Integrator: rk4, semi-implicit-euler, linearly-implicit-euler.
+    #[arg(long, default_value = "rk4")]
+    pub integrator: String,
+    /// Integrator substeps per step.
+    #[arg(long, default_value_t = 1)]
+    pub substeps: u32,
+    /// Output folder for the CSV time series (and pictures).
+    #[arg(long, default_value = "out/simulate")]
+    pub out: PathBuf,
+    /// Record every N-th step in the CSV (1 = all).
+    #[arg(long, default_value_t = 1)]
+    pub record_every: u64,
+    /// Print a JSON summary instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// What a run produced.
+pub struct RunResult {
+    pub trace: Trace,
+    /// First upward crossing of 80 km/h, interpolated within the step [s].
+    pub time_to_80kmh: Option<f64>,
+    pub final_speed: f64,
+    pub steps: u64,
+    pub wall_time: f64,
+}
+
+impl Args {
+    /// The scenario these options select.
+    pub fn scenario(&self) -> Result<Scenario> {
+        let mut s = Scenario::standing_start();
+        s.duration = self.duration;
+        s.step.dt = self.dt;
+        s.step.substeps = self.substeps;
+        s.step.integrator = Integrator::from_name(&self.integrator).ok_or_else(|| {
+            let names: Vec<_> = Integrator::ALL.iter().map(|i| i.name()).collect();
+            anyhow::anyhow!(
+                "unknown integrator `{}` (choose one of {})",
+                self.integrator,
+                names.join(", ")
+            )
+        })?;
+        s.wings |= self.model.wings;
+        if !(self.duration.is_finite() && self.duration > 0.0) {
+            bail!("--duration must be a positive number of seconds");
+        }
+        s.step.validate().map_err(|e| anyhow::anyhow!("{e}"))?;
+        if self.record_every == 0 {
+            bail!("--record-every must be at least 1");
+        }
+        Ok(s)
+    }
+}
+
+/// Drive `plant` through `scenario`, recording every `record_every`-th step.
+pub fn run_plant(
+    plant: &mut dyn Plant,
+    model: &Model,
+    scenario: &Scenario,
+    record_every: u64,
+) -> Result<RunResult> {
+    let mut trace = Trace::new();
+    let steps = scenario.steps();
+    let start = Instant::now();
+    let mut time_to_80kmh = None;
+    let mut input = scenario.input(model, plant.time(), plant.state());
+    trace.push(plant.outputs(), plant.state(), &input);
+    for i in 1..=steps {
+        input = scenario.input(model, plant.time(), plant.state());
+        let (t0, v0) = (plant.time(), plant.outputs().speed);
+        plant
+            .step(&input)
+            .map_err(|e| anyhow::anyhow!("at t = {t0:.6} s: {e}"))?;
+        let (t1, v1) = (plant.time(), plant.outputs().speed);
+        if time_to_80kmh.is_none() && v0 < SPEED_80_KMH && v1 >= SPEED_80_KMH {
+            time_to_80kmh = Some(t0 + (SPEED_80_KMH - v0) / (v1 - v0) * (t1 - t0));
+        }
+        if i % record_every == 0 || i == steps {
+            trace.push(plant.outputs(), plant.state(), &input);
+        }
+    }
+    Ok(RunResult {
+        trace,
+        time_to_80kmh,
+        final_speed: plant.outputs().speed,
+        steps,
+        wall_time: start.elapsed().as_secs_f64(),
+    })
+}
+
+/// Speed at which drive torque `t_r` [N·m] on the rear axle is used up by
+/// bearing friction on both wheels and aerodynamic drag, rolling without
+/// slip: `T = 2 c_b (v/r0)³ + (c_d + wing drag) v² r0` [m/s].
+pub fn terminal_speed(model: &Model, t_r: f64) -> f64 {
+    let p = model.params();
+    let c_drag = p.c_d + if p.wings { p.c_d_f + p.c_d_r } else { 0.0 };
+    let residual = |v: f64| 2.0 * p.c_b * (v / p.r0).powi(3) + c_drag * v * v * p.r0 - t_r;
+    let (mut lo, mut hi) = (0.0, 1000.0);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if residual(mid) > 0.0 {
+            hi = mid
+        } else {
+            lo = mid
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+pub fn run(args: Args) -> Result<ExitCode> {
+    let scenario = args.scenario()?;
+    let mut params = args.model.params()?;
+    params.wings = scenario.wings;
+    let model = Model::new(params).map_err(|e| anyhow::anyhow!("invalid parameters: {e}"))?;
+    let initial = scenario.initial_state(&model)?;
+    let input0 = scenario.input(&model, 0.0, &initial);
+    let mut sim = Simulator::new(model, scenario.step, initial, input0)
+        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    let result = run_plant(&mut sim, &model, &scenario, args.record_every)?;
+    ensure_dir(&args.out)?;
+    let csv = args.out.join("simulate.csv");
+    result.trace.write_csv(&csv)?;
+    let t_r = scenario.drive.torque(scenario.duration)[1];
+    let terminal = terminal_speed(&model, t_r);
+    let summary = json!({
+        "scenario": scenario.name,
+        "wings": scenario.wings,
+        "integrator": scenario.step.integrator.name(),
+        "dt_s": scenario.step.dt,
+        "duration_s": scenario.duration,
+        "steps": result.steps,
+        "time_to_80kmh_s": result.time_to_80kmh,
+        "final_speed_mps": result.final_speed,
+        "final_speed_kmh": result.final_speed * 3.6,
+        "terminal_speed_mps": terminal,
+        "wall_time_s": result.wall_time,
+        "real_time_factor": scenario.duration / result.wall_time.max(1e-12),
+        "csv": csv,
+    });
+    if args.json {
+        print_json(&summary)?;
+    } else {
+        println!(
+            "scenario        {} (wings {})",
+            scenario.name,
+            if scenario.wings { "on" } else { "off" }
+        );
+        println!(
+            "integrator      {} at dt = {} s, {} steps",
+            scenario.step.integrator.name(),
+            scenario.step.dt,
+            result.steps
+        );
+        match result.time_to_80kmh {
+            Some(t) => println!("0-80 km/h       {t:.3} s"),
+            None => println!("0-80 km/h       not reached in {} s", scenario.duration),
+        }
+        println!(
+            "final speed     {:.3} m/s ({:.1} km/h)",
+            result.final_speed,
+            result.final_speed * 3.6
+        );
+        println!(
+            "terminal speed  {:.3} m/s (drive = bearings + drag)",
+            terminal
+        );
+        println!(
+            "wall time       {:.3} s ({:.0}x real time)",
+            result.wall_time,
+            scenario.duration / result.wall_time.max(1e-12)
+        );
+        println!("time series     {}", csv.display());
+    }
+    Ok(ExitCode::SUCCESS)
+}
