@@ -102,3 +102,31 @@ mod tests {
         assert_eq!(parse_list::<3>("1, 2,pi", "q").unwrap(), [1.0, 2.0, pi]);
     }
 }
+
+/// Which model advances the car.
+#[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum PlantKind {
+    /// The full nonlinear model of MODEL.md.
+    #[default]
+    Nonlinear,
+    /// The model linearized at the static equilibrium (exact zero-order hold).
+    Linear,
+}
+
+/// Build the plant that runs `scenario` from `initial` with the input `input0` in effect.
+pub fn build_plant(
+    kind: PlantKind,
+    model: &halfcar_core::Model,
+    scenario: &crate::scenario::Scenario,
+    initial: halfcar_core::State,
+    input0: halfcar_core::Input,
+) -> Result<Box<dyn halfcar_core::Plant + Send>> {
+    match kind {
+        PlantKind::Nonlinear => {
+            let sim = halfcar_core::Simulator::new(*model, scenario.step, initial, input0)
+                .map_err(|e| anyhow::anyhow!("{e}"))?;
+            Ok(Box::new(sim))
+        }
+        PlantKind::Linear => bail!("the linear model is not available yet"),
+    }
+}

@@ -1,11 +1,11 @@
 //! `halfcar simulate`: the scenario run offline as fast as possible, with a
 //! CSV of every channel and a summary (time to 80 km/h, final speed, …).
 
-use super::common::{ensure_dir, print_json, ModelArgs};
+use super::common::{build_plant, ensure_dir, print_json, ModelArgs, PlantKind};
 use crate::scenario::Scenario;
 use crate::trace::Trace;
 use anyhow::{bail, Result};
-use halfcar_core::{Integrator, Model, Plant, Simulator};
+use halfcar_core::{Integrator, Model, Plant};
 use serde_json::json;
 use std::path::PathBuf;
 use std::process::ExitCode;
