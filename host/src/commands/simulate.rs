@@ -140,9 +140,8 @@ pub fn run(args: Args) -> Result<ExitCode> {
     let model = Model::new(params).map_err(|e| anyhow::anyhow!("invalid parameters: {e}"))?;
     let initial = scenario.initial_state(&model)?;
     let input0 = scenario.input(&model, 0.0, &initial);
-    let mut sim = Simulator::new(model, scenario.step, initial, input0)
-        .map_err(|e| anyhow::anyhow!("{e}"))?;
-    let result = run_plant(&mut sim, &model, &scenario, args.record_every)?;
+    let mut plant = build_plant(PlantKind::Nonlinear, &model, &scenario, initial, input0)?;
+    let result = run_plant(plant.as_mut(), &model, &scenario, args.record_every)?;
     ensure_dir(&args.out)?;
     let csv = args.out.join("simulate.csv");
     result.trace.write_csv(&csv)?;
