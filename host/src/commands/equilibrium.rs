@@ -1,10 +1,11 @@
 //! `halfcar equilibrium`: static equilibrium, stiffness eigenvalues, verdict.
 
-use super::common::{parse_list, print_json, ModelArgs};
+use super::common::{ensure_dir, parse_list, print_json, ModelArgs};
 use anyhow::Result;
 use halfcar_core::coords::{COORD_NAMES, COORD_UNITS};
 use halfcar_core::{equilibrium, EquilibriumOptions, Stability, NQ};
 use serde_json::json;
+use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(clap::Args, Debug, Clone)]
@@ -21,6 +22,9 @@ pub struct Args {
     /// Print JSON instead of text.
     #[arg(long)]
     pub json: bool,
+    /// Folder for a picture of the car in the equilibrium pose (`equilibrium.png`).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
 }
 
 pub fn run(args: Args) -> Result<ExitCode> {
@@ -41,6 +45,21 @@ pub fn run(args: Args) -> Result<ExitCode> {
                 .map(|s| s.eigenvalues.to_vec())
                 .unwrap_or_default();
             let stable = stability.is_some_and(|s| s.stable);
+            let picture = match &args.out {
+                Some(dir) => {
+                    ensure_dir(dir)?;
+                    let path = dir.join("equilibrium.png");
+                    let wings = if model.params().wings {
+                        "wings on"
+                    } else {
+                        "wings off"
+                    };
+                    let title = format!("Static equilibrium ({wings})");
+                    crate::plots::car_pose(&model, &eq.state.q, &title, &path)?;
+                    Some(path)
+                }
+                None => None,
+            };
             if args.json {
                 print_json(&json!({
                     "converged": true,
@@ -55,6 +74,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
                     "stable": stable,
                     "iterations": eq.iterations,
                     "residual": eq.residual,
+                    "picture": picture,
                 }))?;
             } else {
                 println!("static equilibrium after {} Newton iterations (largest residual {:.2e} N or N*m)", eq.iterations, eq.residual);
@@ -80,6 +100,9 @@ pub fn run(args: Args) -> Result<ExitCode> {
                     println!("  {v:>16.6e}{tag}");
                 }
                 println!("verdict: {}", if stable { "STABLE" } else { "UNSTABLE" });
+                if let Some(path) = &picture {
+                    println!("picture: {}", path.display());
+                }
             }
             Ok(ExitCode::SUCCESS)
         }

@@ -39,6 +39,9 @@ pub struct Args {
     /// Print a JSON summary instead of text.
     #[arg(long)]
     pub json: bool,
+    /// Do not draw the pictures (time series PNG/SVG, car at start and end).
+    #[arg(long)]
+    pub no_plots: bool,
 }
 
 /// What a run produced.
@@ -145,6 +148,27 @@ pub fn run(args: Args) -> Result<ExitCode> {
     ensure_dir(&args.out)?;
     let csv = args.out.join("simulate.csv");
     result.trace.write_csv(&csv)?;
+    let plot_start = Instant::now();
+    let pictures = if args.no_plots {
+        Vec::new()
+    } else {
+        let road = |x: f64| scenario.road.height_and_slope(x).0;
+        let note = if scenario.wings {
+            "wings on"
+        } else {
+            "wings off"
+        };
+        crate::plots::run_pictures(
+            &model,
+            &result.trace,
+            &initial.q,
+            &plant.state().q,
+            &road,
+            &args.out,
+            note,
+        )?
+    };
+    let plot_time = plot_start.elapsed().as_secs_f64();
     let t_r = scenario.drive.torque(scenario.duration)[1];
     let terminal = terminal_speed(&model, t_r);
     let summary = json!({
@@ -161,6 +185,8 @@ pub fn run(args: Args) -> Result<ExitCode> {
         "wall_time_s": result.wall_time,
         "real_time_factor": scenario.duration / result.wall_time.max(1e-12),
         "csv": csv,
+        "pictures": pictures,
+        "plot_time_s": plot_time,
     });
     if args.json {
         print_json(&summary)?;
@@ -195,6 +221,13 @@ pub fn run(args: Args) -> Result<ExitCode> {
             scenario.duration / result.wall_time.max(1e-12)
         );
         println!("time series     {}", csv.display());
+        if !pictures.is_empty() {
+            println!(
+                "pictures        {} files in {} ({plot_time:.2} s)",
+                pictures.len(),
+                args.out.display()
+            );
+        }
     }
     Ok(ExitCode::SUCCESS)
 }
