@@ -400,8 +400,9 @@ fn draw_pose<DB: DrawingBackend>(
                 vec![pt(root), pt(car.wing[k])],
                 WING.mix(0.6 * a).stroke_width(2),
             )))?;
-            // A flat plate of 0.28 m chord, inclined 8° (leading edge up), in the frame.
-            let (sn, cs) = (car.pitch + 8f64.to_radians()).sin_cos();
+            // A flat plate of 0.28 m chord, trailing edge 8° up (as for
+            // downforce), fixed in the frame.
+            let (sn, cs) = (car.pitch - 8f64.to_radians()).sin_cos();
             let half = 0.14;
             let w = car.wing[k];
             let s = chart.draw_series(std::iter::once(PathElement::new(
