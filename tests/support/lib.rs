@@ -1,23 +1,67 @@
 //! Helpers shared by the integration tests in `tests/`.
 
 use std::path::PathBuf;
+use std::process::Command;
+use std::sync::OnceLock;
 
-/// Path of the `halfcar` binary built for these tests.
+/// Path of the `halfcar` binary, built (or confirmed up to date) once per
+/// test process with the same profile as the tests. Cargo does not build
+/// another package's binaries for integration tests, so we ask it here.
 pub fn halfcar_bin() -> PathBuf {
-    let exe = std::env::current_exe().expect("test executable path");
-    // target/<profile>/deps/<test> → target/<profile>/halfcar
-    let dir = exe.parent().and_then(|d| d.parent()).expect("target dir");
-    dir.join(format!("halfcar{}", std::env::consts::EXE_SUFFIX))
+    static BIN: OnceLock<PathBuf> = OnceLock::new();
+    BIN.get_or_init(|| {
+        let exe = std::env::current_exe().expect("test executable path");
+        // target/<profile>/deps/<test> → target/<profile>
+        let profile_dir = exe
+            .parent()
+            .and_then(|d| d.parent())
+            .expect("target dir")
+            .to_path_buf();
+        let release = profile_dir.file_name().is_some_and(|n| n == "release");
+        let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+        let mut cmd = Command::new(cargo);
+        cmd.args(["build", "--quiet", "-p", "halfcar-host", "--bin", "halfcar"]);
+        if release {
+            cmd.arg("--release");
+        }
+        let status = cmd
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .status()
+            .expect("run cargo build");
+        assert!(status.success(), "building the halfcar binary failed");
+        profile_dir.join(format!("halfcar{}", std::env::consts::EXE_SUFFIX))
+    })
+    .clone()
 }
 
-/// A fresh temporary folder under the target dir, unique per call.
+/// A fresh temporary folder, unique per call.
 pub fn temp_dir(tag: &str) -> PathBuf {
-    let base = std::env::temp_dir().join("halfcar-tests");
-    let n = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map(|d| d.as_nanos())
-        .unwrap_or(0);
-    let dir = base.join(format!("{tag}-{}-{n}", std::process::id()));
+    static COUNTER: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let n = COUNTER.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let dir = std::env::temp_dir()
+        .join("halfcar-tests")
+        .join(format!("{tag}-{}-{n}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).expect("create temp dir");
     dir
+}
+
+/// True when running under CI (`CI` set): tests that need an external tool
+/// must fail there instead of skipping.
+pub fn in_ci() -> bool {
+    std::env::var_os("CI").is_some_and(|v| !v.is_empty() && v != "0" && v != "false")
+}
+
+/// Skip (outside CI) or fail (in CI) when `tool` is unavailable.
+/// Returns true when the test should go on.
+pub fn require_tool(available: bool, tool: &str) -> bool {
+    if available {
+        return true;
+    }
+    assert!(
+        !in_ci(),
+        "{tool} is required in CI but not installed (see .ci/setup.d)"
+    );
+    eprintln!("SKIPPED: {tool} is not installed");
+    false
 }

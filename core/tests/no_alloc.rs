@@ -1,0 +1,57 @@
+//! A step never touches the heap: counted with a counting global allocator.
+
+mod common;
+use common::*;
+use halfcar_core::{Input, Integrator, Plant, Simulator, StepConfig};
+
+#[test]
+fn no_step_of_any_integrator_allocates() {
+    let model = default_model();
+    let start = equilibrium_state(&model);
+    for integrator in Integrator::ALL {
+        let config = StepConfig {
+            integrator,
+            substeps: 2,
+            ..StepConfig::default()
+        };
+        let mut sim = Simulator::new(model, config, start, Input::default()).unwrap();
+        let mut errors = 0;
+        let counts = allocation_counter::measure(|| {
+            for i in 0..200 {
+                // Alternate inputs so both the reused and the fresh first stage run,
+                // and include refused inputs: the error path must not allocate either.
+                let input = match i % 3 {
+                    0 => Input::rear_torque(300.0),
+                    1 => Input {
+                        torque: [10.0, 250.0],
+                        road_height: [0.001, 0.0],
+                        road_rate: [0.02, 0.0],
+                    },
+                    _ => Input::rear_torque(f64::NAN),
+                };
+                if sim.step(&input).is_err() {
+                    errors += 1;
+                }
+                core::hint::black_box(sim.outputs());
+            }
+        });
+        assert_eq!(errors, 66, "the NaN inputs must be refused");
+        assert_eq!(
+            counts.count_total,
+            0,
+            "{} allocated {} times",
+            integrator.name(),
+            counts.count_total
+        );
+        assert!(sim.outputs().speed > 0.0, "the car did move");
+    }
+}
+
+#[test]
+fn the_counter_does_see_allocations() {
+    // The proof above is only as good as the counter: show it counts.
+    let counts = allocation_counter::measure(|| {
+        core::hint::black_box(vec![1u8; 16]);
+    });
+    assert!(counts.count_total >= 1);
+}
