@@ -8,7 +8,7 @@
 //!   stiff parameter sets (it costs ~25 evaluations and a 24×24 LU a step).
 
 use crate::coords::{NQ, NS, NZ};
-use crate::model::{ContactLaw, DynamicsError, Evaluation, Model};
+use crate::model::{DynamicsError, Evaluation, Model};
 use crate::state::{Input, State};
 use nalgebra::{SMatrix, SVector};
 
@@ -92,8 +92,12 @@ fn advance(state: &State, h: f64, rate: &Rate) -> State {
 
 #[inline(always)]
 fn rate(model: &Model, state: &State, input: &Input) -> Result<Rate, DynamicsError> {
-    let eval = model.evaluate(state, input, ContactLaw::Unilateral)?;
-    Ok(Rate::of(state, &eval))
+    let (qdd, sdot) = model.derivatives(state, input)?;
+    Ok(Rate {
+        qd: state.qd,
+        qdd,
+        sdot,
+    })
 }
 
 /// Advance `state` by `h` with constant `input`. `first` is the rate at

@@ -120,11 +120,13 @@ impl Outputs {
     }
 
     /// Outputs of an evaluated state at `time` after `step` steps.
+    #[inline]
     pub fn new(model: &Model, state: &State, eval: &Evaluation, time: f64, step: u64) -> Outputs {
         let r0 = model.params().r0;
         let qd: &[f64; NQ] = &state.qd;
-        let per_axle = |f: &dyn Fn(Axle) -> f64| [f(Axle::Front), f(Axle::Rear)];
-        let psi = per_axle(&|a| eval.kin.axle(a).psi);
+        let (f, r) = (Axle::Front, Axle::Rear);
+        let psi = [eval.kin.axle(f).psi, eval.kin.axle(r).psi];
+        let [cf, cr] = &eval.contacts;
         Outputs {
             time,
             step,
@@ -132,13 +134,13 @@ impl Outputs {
             accel: [eval.qdd[X_F], eval.qdd[Y_F]],
             pitch_accel: eval.qdd[THETA_F],
             pitch_rate: qd[THETA_F],
-            wheel_speed: per_axle(&|a| -qd[a.wheel()]),
-            wheel_surface_speed: per_axle(&|a| -r0 * qd[a.wheel()]),
+            wheel_speed: [-qd[f.wheel()], -qd[r.wheel()]],
+            wheel_surface_speed: [-r0 * qd[f.wheel()], -r0 * qd[r.wheel()]],
             suspension_angle: psi,
-            suspension_travel: per_axle(&|a| psi[a.index()] * model.axle(a).length),
-            normal_force: per_axle(&|a| eval.contacts[a.index()].normal_force),
-            longitudinal_force: per_axle(&|a| eval.contacts[a.index()].longitudinal_force),
-            sliding: [eval.contacts[0].is_sliding(), eval.contacts[1].is_sliding()],
+            suspension_travel: [psi[0] * model.axle(f).length, psi[1] * model.axle(r).length],
+            normal_force: [cf.normal_force, cr.normal_force],
+            longitudinal_force: [cf.longitudinal_force, cr.longitudinal_force],
+            sliding: [cf.is_sliding(), cr.is_sliding()],
             energy: model.energy(state, eval),
         }
     }

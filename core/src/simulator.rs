@@ -121,8 +121,12 @@ pub struct Simulator {
     state: State,
     start_time: f64,
     steps: u64,
-    /// Input of the last step and the evaluation at `state` with it.
-    last: (Input, Evaluation),
+    /// Input of the last step.
+    last_input: Input,
+    /// Evaluation at `state` with `last_input` (`evals[current]`), and a
+    /// scratch for the next one: double-buffered, so a step copies neither.
+    evals: [Evaluation; 2],
+    current: usize,
     outputs: Outputs,
 }
 
@@ -147,7 +151,9 @@ impl Simulator {
             state,
             start_time: 0.0,
             steps: 0,
-            last: (input, eval),
+            last_input: input,
+            evals: [eval, eval],
+            current: 0,
             outputs,
         })
     }
@@ -178,7 +184,7 @@ impl Simulator {
 
     /// The evaluation at the current state with the last input.
     pub fn evaluation(&self) -> &Evaluation {
-        &self.last.1
+        &self.evals[self.current]
     }
 }
 
@@ -187,10 +193,10 @@ impl Plant for Simulator {
         input.check(&self.config.limits).map_err(StepError::Input)?;
         let h = self.config.substep();
         let method = self.config.integrator;
-        let (last_input, last_eval) = &self.last;
         // First-same-as-last: the evaluation that produced the outputs is the
         // first stage of this step when the input did not change.
-        let mut first = (last_input == input).then(|| Rate::of(&self.state, last_eval));
+        let mut first =
+            (self.last_input == *input).then(|| Rate::of(&self.state, &self.evals[self.current]));
         let mut next = self.state;
         for _ in 0..self.config.substeps {
             next = advance_by(method, &self.model, &next, input, h, first.take())?;
@@ -198,13 +204,20 @@ impl Plant for Simulator {
                 return Err(StepError::NonFiniteState(i));
             }
         }
-        let eval = self.model.evaluate(&next, input, ContactLaw::Unilateral)?;
+        let scratch = 1 - self.current;
+        self.model.evaluate_into(
+            &next,
+            input,
+            ContactLaw::Unilateral,
+            &mut self.evals[scratch],
+        )?;
         let steps = self.steps + 1;
         let time = self.start_time + steps as f64 * self.config.dt;
-        self.outputs = Outputs::new(&self.model, &next, &eval, time, steps);
+        self.outputs = Outputs::new(&self.model, &next, &self.evals[scratch], time, steps);
+        self.current = scratch;
         self.state = next;
         self.steps = steps;
-        self.last = (*input, eval);
+        self.last_input = *input;
         Ok(())
     }
 

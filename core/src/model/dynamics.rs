@@ -11,7 +11,7 @@ use super::Model;
 use crate::coords::{Axle, BETA_F, BETA_R, NQ, NS, THETA_F, THETA_WF, X_F, Y_F};
 use crate::state::{Input, State};
 use core::fmt;
-use nalgebra::{SMatrix, SVector};
+use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
 /// Coordinates of the dense block, in block order.
 pub(crate) const DENSE: [usize; 5] = [THETA_F, X_F, Y_F, BETA_R, BETA_F];
@@ -24,7 +24,7 @@ const fn dense_link(axle: Axle) -> usize {
 }
 
 /// The mass matrix `M(q)` in its block form.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, Default)]
 pub struct MassMatrix {
     /// Block on `(theta_f, x_f, y_f, beta_R, beta_F)`.
     pub dense: SMatrix<f64, 5, 5>,
@@ -82,13 +82,35 @@ impl MassMatrix {
     }
 
     /// Solve `M x = rhs`. `None` if `M` is not positive definite.
+    ///
+    /// The link angles couple only to `(theta_f, x_f, y_f)`, so the dense
+    /// block `[[A, B], [Bᵀ, D]]` has a diagonal `D`: eliminate the links
+    /// (Schur complement `A − B D⁻¹ Bᵀ`, 3×3 Cholesky), then back-substitute.
+    #[inline]
     pub fn solve(&self, rhs: &[f64; NQ]) -> Option<[f64; NQ]> {
-        let chol = self.dense.cholesky()?;
-        let mut block = SVector::<f64, 5>::from_fn(|i, _| rhs[DENSE[i]]);
-        chol.solve_mut(&mut block);
+        let m = &self.dense;
+        let d = [m[(3, 3)], m[(4, 4)]];
+        if !(d[0] > 0.0 && d[1] > 0.0) {
+            return None;
+        }
+        let r2 = [rhs[DENSE[3]], rhs[DENSE[4]]];
+        let mut schur = Matrix3::zeros();
+        let mut r1 = Vector3::zeros();
+        for i in 0..3 {
+            r1[i] = rhs[DENSE[i]] - m[(i, 3)] * r2[0] / d[0] - m[(i, 4)] * r2[1] / d[1];
+            for j in 0..3 {
+                schur[(i, j)] =
+                    m[(i, j)] - m[(i, 3)] * m[(j, 3)] / d[0] - m[(i, 4)] * m[(j, 4)] / d[1];
+            }
+        }
+        let x1 = schur.cholesky()?.solve(&r1);
         let mut x = [0.0; NQ];
-        for (i, &gi) in DENSE.iter().enumerate() {
-            x[gi] = block[i];
+        for i in 0..3 {
+            x[DENSE[i]] = x1[i];
+        }
+        for k in 0..2 {
+            let coupling = m[(0, 3 + k)] * x1[0] + m[(1, 3 + k)] * x1[1] + m[(2, 3 + k)] * x1[2];
+            x[DENSE[3 + k]] = (r2[k] - coupling) / d[k];
         }
         for (i, d) in self.diagonal.iter().enumerate() {
             x[THETA_WF + i] = rhs[THETA_WF + i] / d;
@@ -139,7 +161,7 @@ impl fmt::Display for DynamicsError {
 impl core::error::Error for DynamicsError {}
 
 /// Every stage of one model evaluation at `(state, input)`.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, Default)]
 pub struct Evaluation {
     pub(crate) kin: Kinematics,
     /// Tire contacts `[front, rear]`.
@@ -156,7 +178,7 @@ pub struct Evaluation {
 
 impl Model {
     /// The tire contacts at `(state, input)`.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn contacts(
         &self,
         kin: &Kinematics,
@@ -164,22 +186,34 @@ impl Model {
         input: &Input,
         law: ContactLaw,
     ) -> [Contact; 2] {
-        let (q, qd) = (&state.q, &state.qd);
-        Axle::ALL.map(|axle| {
-            let (i, t, k) = (axle.tire_height(), axle.tire_angle(), axle.index());
-            Contact::new(
-                self.params(),
-                law,
-                kin.axle(axle),
-                q[i],
-                qd[i],
-                q[t],
-                qd[t],
-                state.s[k],
-                input.road_height[k],
-                input.road_rate[k],
-            )
-        })
+        [
+            self.contact(Axle::Front, kin, state, input, law),
+            self.contact(Axle::Rear, kin, state, input, law),
+        ]
+    }
+
+    #[inline(always)]
+    fn contact(
+        &self,
+        axle: Axle,
+        kin: &Kinematics,
+        state: &State,
+        input: &Input,
+        law: ContactLaw,
+    ) -> Contact {
+        let (i, t, k) = (axle.tire_height(), axle.tire_angle(), axle.index());
+        Contact::new(
+            self.params(),
+            law,
+            kin.axle(axle),
+            state.q[i],
+            state.qd[i],
+            state.q[t],
+            state.qd[t],
+            state.s[k],
+            input.road_height[k],
+            input.road_rate[k],
+        )
     }
 
     /// Generalized force of one element at `(state, input)` [N or N·m per coordinate].
@@ -211,43 +245,87 @@ impl Model {
     }
 
     /// Evaluate the model: kinematics, contacts, forces, `M`, `q̈` and `ṡ`.
-    #[inline]
     pub fn evaluate(
         &self,
         state: &State,
         input: &Input,
         law: ContactLaw,
     ) -> Result<Evaluation, DynamicsError> {
+        let mut eval = Evaluation::default();
+        self.evaluate_into(state, input, law, &mut eval)?;
+        Ok(eval)
+    }
+
+    /// As `evaluate`, writing into caller-owned `out` (no large return copy).
+    /// On error `out` holds partial results.
+    #[inline]
+    pub fn evaluate_into(
+        &self,
+        state: &State,
+        input: &Input,
+        law: ContactLaw,
+        out: &mut Evaluation,
+    ) -> Result<(), DynamicsError> {
+        out.kin = Kinematics::new(self, &state.q, &state.qd);
+        out.contacts = self.contacts(&out.kin, state, input, law);
+        out.net_force = self.net_force(state, input, &out.kin, &out.contacts);
+        out.mass = MassMatrix::new(self, &out.kin);
+        out.qdd = out
+            .mass
+            .solve(&out.net_force)
+            .ok_or(DynamicsError::SingularMassMatrix)?;
+        out.sdot = [out.contacts[0].anchor_rate, out.contacts[1].anchor_rate];
+        check_finite(&out.qdd, &out.sdot)
+    }
+
+    /// Only `(q̈, ṡ)`: the integrators' inner evaluation.
+    #[inline(always)]
+    pub(crate) fn derivatives(
+        &self,
+        state: &State,
+        input: &Input,
+    ) -> Result<([f64; NQ], [f64; NS]), DynamicsError> {
         let kin = Kinematics::new(self, &state.q, &state.qd);
-        let contacts = self.contacts(&kin, state, input, law);
+        let contacts = self.contacts(&kin, state, input, ContactLaw::Unilateral);
+        let net_force = self.net_force(state, input, &kin, &contacts);
+        let qdd = MassMatrix::new(self, &kin)
+            .solve(&net_force)
+            .ok_or(DynamicsError::SingularMassMatrix)?;
+        let sdot = [contacts[0].anchor_rate, contacts[1].anchor_rate];
+        check_finite(&qdd, &sdot)?;
+        Ok((qdd, sdot))
+    }
+
+    #[inline(always)]
+    fn net_force(
+        &self,
+        state: &State,
+        input: &Input,
+        kin: &Kinematics,
+        contacts: &[Contact; 2],
+    ) -> [f64; NQ] {
         let cx = Context {
             model: self,
             q: &state.q,
             qd: &state.qd,
             input,
-            kin: &kin,
-            contacts: &contacts,
+            kin,
+            contacts,
         };
         let mut loads = Loads::default();
         for element in ForceElement::ALL {
             loads.add(element, &cx);
         }
-        let net_force = loads.project(self, &kin);
-        let mass = MassMatrix::new(self, &kin);
-        let qdd = mass
-            .solve(&net_force)
-            .ok_or(DynamicsError::SingularMassMatrix)?;
-        let sdot = [contacts[0].anchor_rate, contacts[1].anchor_rate];
-        if let Some(i) = qdd.iter().chain(&sdot).position(|v| !v.is_finite()) {
+        loads.project(self, kin)
+    }
+}
+
+#[inline(always)]
+fn check_finite(qdd: &[f64; NQ], sdot: &[f64; NS]) -> Result<(), DynamicsError> {
+    for (i, v) in qdd.iter().chain(sdot).enumerate() {
+        if !v.is_finite() {
             return Err(DynamicsError::NonFinite(i));
         }
-        Ok(Evaluation {
-            kin,
-            contacts,
-            mass,
-            net_force,
-            qdd,
-            sdot,
-        })
     }
+    Ok(())
 }

@@ -54,44 +54,17 @@ pub(crate) struct Kinematics {
 }
 
 impl Kinematics {
-    #[inline]
+    #[inline(always)]
     pub fn new(model: &Model, q: &[f64; NQ], qd: &[f64; NQ]) -> Kinematics {
         let (s, c) = libm::sincos(q[THETA_F]);
-        let r = [q[X_F], q[Y_F]];
-        let r_dot = [qd[X_F], qd[Y_F]];
-        let theta_dot = qd[THETA_F];
-        let axles = Axle::ALL.map(|axle| {
-            let k = model.axle(axle);
-            let h = k.hinge;
-            let a = [c * h[0] - s * h[1], s * h[0] + c * h[1]];
-            let p = perp(a);
-            let beta = q[axle.link()];
-            let beta_dot = qd[axle.link()];
-            let (sb, cb) = libm::sincos(beta);
-            let e = [cb, sb];
-            let n = [-sb, cb];
-            let l = k.length;
-            let sign = axle.compression_sign();
-            AxleKinematics {
-                a,
-                p,
-                e,
-                n,
-                hub: [r[0] + a[0] + l * e[0], r[1] + a[1] + l * e[1]],
-                hub_vel: [
-                    r_dot[0] + theta_dot * p[0] + beta_dot * l * n[0],
-                    r_dot[1] + theta_dot * p[1] + beta_dot * l * n[1],
-                ],
-                beta_dot,
-                psi: sign * (beta - q[THETA_F] - axle.link_neutral()),
-                psi_dot: sign * (beta_dot - theta_dot),
-            }
-        });
         Kinematics {
             pitch_sin: s,
             pitch_cos: c,
-            pitch_rate: theta_dot,
-            axles,
+            pitch_rate: qd[THETA_F],
+            axles: [
+                axle(model, Axle::Front, s, c, q, qd),
+                axle(model, Axle::Rear, s, c, q, qd),
+            ],
         }
     }
 
@@ -106,5 +79,43 @@ impl Kinematics {
     pub fn frame_vector(&self, w: V2) -> V2 {
         let (s, c) = (self.pitch_sin, self.pitch_cos);
         [c * w[0] - s * w[1], s * w[0] + c * w[1]]
+    }
+}
+
+/// Kinematics of one axle at pitch `(sin, cos)`.
+#[inline(always)]
+fn axle(
+    model: &Model,
+    axle: Axle,
+    s: f64,
+    c: f64,
+    q: &[f64; NQ],
+    qd: &[f64; NQ],
+) -> AxleKinematics {
+    let k = model.axle(axle);
+    let h = k.hinge;
+    let a = [c * h[0] - s * h[1], s * h[0] + c * h[1]];
+    let p = perp(a);
+    let beta = q[axle.link()];
+    let beta_dot = qd[axle.link()];
+    let theta_dot = qd[THETA_F];
+    let (sb, cb) = libm::sincos(beta);
+    let e = [cb, sb];
+    let n = [-sb, cb];
+    let l = k.length;
+    let sign = axle.compression_sign();
+    AxleKinematics {
+        a,
+        p,
+        e,
+        n,
+        hub: [q[X_F] + a[0] + l * e[0], q[Y_F] + a[1] + l * e[1]],
+        hub_vel: [
+            qd[X_F] + theta_dot * p[0] + beta_dot * l * n[0],
+            qd[Y_F] + theta_dot * p[1] + beta_dot * l * n[1],
+        ],
+        beta_dot,
+        psi: sign * (beta - q[THETA_F] - axle.link_neutral()),
+        psi_dot: sign * (beta_dot - theta_dot),
     }
 }
