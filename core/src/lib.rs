@@ -30,7 +30,10 @@
 
 pub mod coords;
 pub mod equilibrium;
+pub mod frf;
 pub mod integrator;
+pub mod linear;
+pub mod modal;
 pub mod model;
 pub mod outputs;
 pub mod params;
@@ -40,6 +43,7 @@ pub mod state;
 pub use coords::{Axle, NQ, NS, NU, NZ};
 pub use equilibrium::{Equilibrium, EquilibriumError, EquilibriumOptions, Stability};
 pub use integrator::Integrator;
+pub use linear::{LinearPlant, Linearization, LinearizeError};
 pub use model::{
     Contact, ContactLaw, ContactRegime, DynamicsError, Energy, Evaluation, ForceElement,
     MassMatrix, Model,
