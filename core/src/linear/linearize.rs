@@ -126,8 +126,22 @@ impl OutputMap {
     #[inline]
     pub fn eval(&self, x: &SVector<f64, NX>, u: &SVector<f64, NU>) -> [f64; NY] {
         let acc = self.accel_x * x + self.accel_u * u;
-        let dq = |i: usize| x[i];
-        let dv = |i: usize| x[NQ + i];
+        let z: [f64; NX + NU] = core::array::from_fn(|i| if i < NX { x[i] } else { u[i - NX] });
+        self.eval_with_accelerations(&z, [acc[0], acc[1], acc[2]])
+    }
+
+    /// Rows of `[A B]` for `(ẍ_f, ÿ_f, θ̈_f)`.
+    pub fn acceleration_rows(&self) -> (&SMatrix<f64, 3, NX>, &SMatrix<f64, 3, NU>) {
+        (&self.accel_x, &self.accel_u)
+    }
+
+    /// Output deviations for `z = (x, u)` with the accelerations
+    /// `(ẍ_f, ÿ_f, θ̈_f)` already known.
+    #[inline]
+    pub fn eval_with_accelerations(&self, z: &[f64; NX + NU], acc: [f64; 3]) -> [f64; NY] {
+        let dq = |i: usize| z[i];
+        let dv = |i: usize| z[NQ + i];
+        let u = |i: usize| z[NX + i];
         let mut y = [0.0; NY];
         y[0] = dv(X_F);
         y[1] = acc[0];
@@ -143,7 +157,7 @@ impl OutputMap {
             let psi = m.sign * (dq(l) - dq(THETA_F));
             y[9 + k] = psi;
             y[11 + k] = psi * m.length;
-            y[13 + k] = self.k_c * (u[2 + k] - dq(h)) + self.c_c * (u[4 + k] - dv(h));
+            y[13 + k] = self.k_c * (u(2 + k) - dq(h)) + self.c_c * (u(4 + k) - dv(h));
             let tread = |d: &dyn Fn(usize) -> f64| {
                 d(X_F) + m.hub_x_pitch * d(THETA_F) + m.hub_x_link * d(l) + self.r0 * d(t)
             };

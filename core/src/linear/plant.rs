@@ -26,20 +26,86 @@ use nalgebra::{SMatrix, SVector};
 /// equilibrium's [m]: the linear model has no anchor states.
 pub const ANCHOR_TOLERANCE: f64 = 1e-9;
 
+/// Rows of the step kernel: the 22 new states, then the three frame
+/// accelerations at the new state, then one zero row (an even count
+/// vectorizes without a remainder).
+const ROWS: usize = NX + 4;
+/// Columns: `(x, u)`.
+const COLS: usize = NX + NU;
+
+/// `[A_d B_d]` with the acceleration rows folded in
+/// (`acc = A_acc (A_d x + B_d u) + B_acc u`), stored by column so that the
+/// product is 28 fixed-length multiply-adds that the compiler vectorizes.
+#[derive(Clone, Debug)]
+struct Kernel {
+    cols: [[f64; ROWS]; COLS],
+}
+
+impl Kernel {
+    fn new(ad: &SMatrix<f64, NX, NX>, bd: &SMatrix<f64, NX, NU>, map: &OutputMap) -> Kernel {
+        let (ax, au) = map.acceleration_rows();
+        let acc_x = ax * ad;
+        let acc_u = ax * bd + au;
+        let mut cols = [[0.0; ROWS]; COLS];
+        for (j, col) in cols.iter_mut().enumerate() {
+            for (i, v) in col.iter_mut().enumerate().take(NX + 3) {
+                *v = match (i < NX, j < NX) {
+                    (true, true) => ad[(i, j)],
+                    (true, false) => bd[(i, j - NX)],
+                    (false, true) => acc_x[(i - NX, j)],
+                    (false, false) => acc_u[(i - NX, j - NX)],
+                };
+            }
+        }
+        Kernel { cols }
+    }
+
+    #[inline]
+    fn apply(&self, z: &[f64; COLS]) -> [f64; ROWS] {
+        let mut y = [0.0; ROWS];
+        for (col, &zj) in self.cols.iter().zip(z) {
+            for (yi, ci) in y.iter_mut().zip(col) {
+                *yi += ci * zj;
+            }
+        }
+        y
+    }
+}
+
+/// `½ vᵀ S v` for a symmetric 11×11 `S` stored by column.
+#[inline]
+fn quadratic(s: &[[f64; 12]; NQ], v: &[f64; NQ]) -> f64 {
+    let mut sv = [0.0; 12];
+    for (col, &vj) in s.iter().zip(v) {
+        for (a, c) in sv.iter_mut().zip(col) {
+            *a += c * vj;
+        }
+    }
+    0.5 * sv.iter().zip(v).map(|(a, b)| a * b).sum::<f64>()
+}
+
+fn by_column(m: &SMatrix<f64, NQ, NQ>) -> [[f64; 12]; NQ] {
+    let sym = (m + m.transpose()) * 0.5;
+    core::array::from_fn(|j| core::array::from_fn(|i| if i < NQ { sym[(i, j)] } else { 0.0 }))
+}
+
 /// The linearized model advanced by exact zero-order-hold steps.
 #[derive(Clone, Debug)]
 pub struct LinearPlant {
     ad: SMatrix<f64, NX, NX>,
     bd: SMatrix<f64, NX, NU>,
+    kernel: Kernel,
+    mass_cols: [[f64; 12]; NQ],
+    stiffness_cols: [[f64; 12]; NQ],
+    gravity: [f64; NQ],
+    /// `x` followed by the last input.
+    z: [f64; COLS],
+    accel: [f64; 3],
     map: OutputMap,
-    mass: SMatrix<f64, NQ, NQ>,
-    stiffness: SMatrix<f64, NQ, NQ>,
     y0: [f64; NY],
     energy0: Energy,
-    gravity_gradient: SVector<f64, NQ>,
     point: State,
     config: StepConfig,
-    x: SVector<f64, NX>,
     state: State,
     outputs: Outputs,
     start_time: f64,
@@ -73,30 +139,39 @@ impl LinearPlant {
         input.check(&config.limits).map_err(StepError::Input)?;
         let (ad, bd) = zero_order_hold(&lin.a, &lin.b, config.dt)
             .map_err(|_| StepError::Config("cannot discretize the linear model"))?;
+        let x = lin.deviation(&state);
+        let mut z = [0.0; COLS];
+        for (i, v) in z.iter_mut().enumerate() {
+            *v = if i < NX { x[i] } else { input.to_array()[i - NX] };
+        }
+        let u0 = SVector::<f64, NU>::from(input.to_array());
+        let acc0 = lin.outputs.acceleration_rows().0 * x + lin.outputs.acceleration_rows().1 * u0;
         let mut plant = LinearPlant {
+            kernel: Kernel::new(&ad, &bd, &lin.outputs),
             ad,
             bd,
+            mass_cols: by_column(&lin.mass),
+            stiffness_cols: by_column(&lin.stiffness),
+            gravity: lin.gravity_gradient,
+            z,
+            accel: [acc0[0], acc0[1], acc0[2]],
             map: lin.outputs,
-            mass: lin.mass,
-            stiffness: lin.stiffness,
             y0: lin.y0,
             energy0: lin.energy0,
-            gravity_gradient: SVector::from(lin.gravity_gradient),
             point: lin.point,
             config,
-            x: lin.deviation(&state),
             state,
             outputs: Outputs::default(),
             start_time: 0.0,
             steps: 0,
         };
-        plant.outputs = plant.outputs_at(&plant.x, &input, 0.0, 0);
+        plant.outputs = plant.outputs_of(&plant.z, plant.accel, 0.0, 0);
         Ok(plant)
     }
 
     /// The deviation `x = (δq, δq̇)` from the equilibrium.
-    pub fn deviation(&self) -> &SVector<f64, NX> {
-        &self.x
+    pub fn deviation(&self) -> SVector<f64, NX> {
+        SVector::from_fn(|i, _| self.z[i])
     }
 
     /// Discrete matrices `(A_d, B_d)` at the step `dt`.
@@ -109,18 +184,18 @@ impl LinearPlant {
         self.steps
     }
 
+    /// Outputs of `z = (x, u)` with accelerations `acc`.
     #[inline]
-    fn outputs_at(&self, x: &SVector<f64, NX>, input: &Input, time: f64, step: u64) -> Outputs {
-        let u = SVector::<f64, NU>::from(input.to_array());
-        let dy = self.map.eval(x, &u);
+    fn outputs_of(&self, z: &[f64; COLS], acc: [f64; 3], time: f64, step: u64) -> Outputs {
+        let dy = self.map.eval_with_accelerations(z, acc);
         let y: [f64; NY] = core::array::from_fn(|i| self.y0[i] + dy[i]);
-        let dq = x.fixed_rows::<NQ>(0);
-        let dv = x.fixed_rows::<NQ>(NQ);
-        let lift = self.gravity_gradient.dot(&dq);
+        let dq: &[f64; NQ] = z[..NQ].try_into().unwrap_or(&[0.0; NQ]);
+        let dv: &[f64; NQ] = z[NQ..NX].try_into().unwrap_or(&[0.0; NQ]);
+        let lift: f64 = self.gravity.iter().zip(dq).map(|(g, d)| g * d).sum();
         let energy = Energy {
-            kinetic: 0.5 * dv.dot(&(self.mass * dv)),
+            kinetic: quadratic(&self.mass_cols, dv),
             gravity: self.energy0.gravity + lift,
-            elastic: self.energy0.elastic - lift + 0.5 * dq.dot(&(self.stiffness * dq)),
+            elastic: self.energy0.elastic - lift + quadratic(&self.stiffness_cols, dq),
         };
         Outputs {
             time,
@@ -144,20 +219,25 @@ impl LinearPlant {
 impl Plant for LinearPlant {
     fn step(&mut self, input: &Input) -> Result<(), StepError> {
         input.check(&self.config.limits).map_err(StepError::Input)?;
-        let u = SVector::<f64, NU>::from(input.to_array());
-        let next = self.ad * self.x + self.bd * u;
-        if let Some(i) = next.iter().position(|v| !v.is_finite()) {
+        let u = input.to_array();
+        let mut z = self.z;
+        z[NX..].copy_from_slice(&u);
+        let next = self.kernel.apply(&z);
+        if let Some(i) = next[..NX].iter().position(|v| !v.is_finite()) {
             // index in (q, q̇, s) order
             return Err(StepError::NonFiniteState(i));
         }
+        z[..NX].copy_from_slice(&next[..NX]);
+        let acc = [next[NX], next[NX + 1], next[NX + 2]];
         let steps = self.steps + 1;
         let time = self.start_time + steps as f64 * self.config.dt;
-        self.outputs = self.outputs_at(&next, input, time, steps);
+        self.outputs = self.outputs_of(&z, acc, time, steps);
         for i in 0..NQ {
-            self.state.q[i] = self.point.q[i] + next[i];
-            self.state.qd[i] = next[NQ + i];
+            self.state.q[i] = self.point.q[i] + z[i];
+            self.state.qd[i] = z[NQ + i];
         }
-        self.x = next;
+        self.z = z;
+        self.accel = acc;
         self.steps = steps;
         Ok(())
     }

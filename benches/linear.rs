@@ -1,0 +1,48 @@
+//! Timing of the linear model: one `LinearPlant` step (goal < 100 ns
+//! median), linearization, ZOH discretization, a full modal analysis and one
+//! FRF point. Run: `cargo bench --bench linear`.
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use halfcar_core::frf::{self, Excitation};
+use halfcar_core::linear::zero_order_hold;
+use halfcar_core::{equilibrium, modal, Input, LinearPlant, Model, Params, Plant, StepConfig};
+use std::hint::black_box;
+
+fn benches(c: &mut Criterion) {
+    let model = Model::new(Params::default()).unwrap();
+    let eq = model
+        .equilibrium(&equilibrium::initial_position(), &Default::default())
+        .unwrap();
+    let lin = model.linearize(&eq.state).unwrap();
+    let config = StepConfig::default();
+
+    let mut plant = LinearPlant::new(&lin, config, eq.state, Input::default()).unwrap();
+    let input = Input { torque: [0.0, 1.0], road_height: [1e-4, 0.0], road_rate: [0.0; 2] };
+    c.bench_function("linear/step (22 states, 6 inputs, outputs + energy)", |b| {
+        b.iter(|| {
+            plant.step(black_box(&input)).unwrap();
+            black_box(plant.outputs().speed)
+        })
+    });
+    c.bench_function("linear/linearize at the equilibrium", |b| {
+        b.iter(|| black_box(model.linearize(black_box(&eq.state)).unwrap()))
+    });
+    c.bench_function("linear/zero-order hold (28x28 expm)", |b| {
+        b.iter(|| black_box(zero_order_hold(black_box(&lin.a), &lin.b, config.dt).unwrap()))
+    });
+    c.bench_function("linear/linearize + discretize (LinearPlant::new)", |b| {
+        b.iter(|| {
+            let lin = model.linearize(black_box(&eq.state)).unwrap();
+            black_box(LinearPlant::new(&lin, config, eq.state, Input::default()).unwrap())
+        })
+    });
+    c.bench_function("linear/modal analysis (undamped + damped + labels)", |b| {
+        b.iter(|| black_box(modal::analyse(black_box(&lin)).unwrap()))
+    });
+    c.bench_function("linear/frf one frequency (all channels)", |b| {
+        b.iter(|| black_box(frf::response(black_box(&lin), &Excitation::RoadBoth, 2.0).unwrap()))
+    });
+}
+
+criterion_group!(linear, benches);
+criterion_main!(linear);
