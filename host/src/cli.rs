@@ -21,6 +21,12 @@ pub enum Command {
     Equilibrium(commands::equilibrium::Args),
     /// Evaluate the model at one state: M(q), every force element, q̈, ṡ, outputs.
     Inspect(commands::inspect::Args),
+    /// Linearize at the static equilibrium: M, D, K, B, A, C, D and the ZOH A_d, B_d (CSV or JSON).
+    Linearize(commands::linearize::Args),
+    /// Undamped and damped eigenmodes at the static equilibrium.
+    Modes(commands::modes::Args),
+    /// Frequency response (magnitude, phase) of the linearized model to road or torque input.
+    Frf(commands::frf::Args),
 }
 
 /// Parse the arguments, run the command, map errors to a message and exit code 1.
@@ -30,6 +36,9 @@ pub fn main() -> ExitCode {
         Command::Simulate(args) => commands::simulate::run(args),
         Command::Equilibrium(args) => commands::equilibrium::run(args),
         Command::Inspect(args) => commands::inspect::run(args),
+        Command::Linearize(args) => commands::linearize::run(args),
+        Command::Modes(args) => commands::modes::run(args),
+        Command::Frf(args) => commands::frf::run(args),
     };
     match result {
         Ok(code) => code,

@@ -127,6 +127,11 @@ pub fn build_plant(
                 .map_err(|e| anyhow::anyhow!("{e}"))?;
             Ok(Box::new(sim))
         }
-        PlantKind::Linear => bail!("the linear model is not available yet"),
+        PlantKind::Linear => {
+            let lin = super::linearize::linear_model(model)?;
+            let plant = halfcar_core::LinearPlant::new(&lin, scenario.step, initial, input0)
+                .map_err(|e| anyhow::anyhow!("linear model: {e}"))?;
+            Ok(Box::new(plant))
+        }
     }
 }

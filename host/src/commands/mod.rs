@@ -2,5 +2,8 @@
 
 pub mod common;
 pub mod equilibrium;
+pub mod frf;
 pub mod inspect;
+pub mod linearize;
+pub mod modes;
 pub mod simulate;

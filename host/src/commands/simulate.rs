@@ -39,6 +39,9 @@ pub struct Args {
     /// Print a JSON summary instead of text.
     #[arg(long)]
     pub json: bool,
+    /// Run the model linearized at the static equilibrium instead (exact ZOH steps).
+    #[arg(long)]
+    pub linear: bool,
 }
 
 /// What a run produced.
@@ -140,7 +143,8 @@ pub fn run(args: Args) -> Result<ExitCode> {
     let model = Model::new(params).map_err(|e| anyhow::anyhow!("invalid parameters: {e}"))?;
     let initial = scenario.initial_state(&model)?;
     let input0 = scenario.input(&model, 0.0, &initial);
-    let mut plant = build_plant(PlantKind::Nonlinear, &model, &scenario, initial, input0)?;
+    let kind = if args.linear { PlantKind::Linear } else { PlantKind::Nonlinear };
+    let mut plant = build_plant(kind, &model, &scenario, initial, input0)?;
     let result = run_plant(plant.as_mut(), &model, &scenario, args.record_every)?;
     ensure_dir(&args.out)?;
     let csv = args.out.join("simulate.csv");
@@ -151,6 +155,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
         "scenario": scenario.name,
         "wings": scenario.wings,
         "integrator": scenario.step.integrator.name(),
+        "plant": if args.linear { "linear" } else { "nonlinear" },
         "dt_s": scenario.step.dt,
         "duration_s": scenario.duration,
         "steps": result.steps,
@@ -172,7 +177,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
         );
         println!(
             "integrator      {} at dt = {} s, {} steps",
-            scenario.step.integrator.name(),
+            if args.linear { "linear model, exact zero-order hold" } else { scenario.step.integrator.name() },
             scenario.step.dt,
             result.steps
         );
