@@ -42,6 +42,9 @@ pub struct Args {
     /// Do not draw the pictures (time series PNG/SVG, car at start and end).
     #[arg(long)]
     pub no_plots: bool,
+    /// Run the model linearized at the static equilibrium instead (exact ZOH steps).
+    #[arg(long)]
+    pub linear: bool,
 }
 
 /// What a run produced.
@@ -143,7 +146,8 @@ pub fn run(args: Args) -> Result<ExitCode> {
     let model = Model::new(params).map_err(|e| anyhow::anyhow!("invalid parameters: {e}"))?;
     let initial = scenario.initial_state(&model)?;
     let input0 = scenario.input(&model, 0.0, &initial);
-    let mut plant = build_plant(PlantKind::Nonlinear, &model, &scenario, initial, input0)?;
+    let kind = if args.linear { PlantKind::Linear } else { PlantKind::Nonlinear };
+    let mut plant = build_plant(kind, &model, &scenario, initial, input0)?;
     let result = run_plant(plant.as_mut(), &model, &scenario, args.record_every)?;
     ensure_dir(&args.out)?;
     let csv = args.out.join("simulate.csv");
@@ -175,6 +179,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
         "scenario": scenario.name,
         "wings": scenario.wings,
         "integrator": scenario.step.integrator.name(),
+        "plant": if args.linear { "linear" } else { "nonlinear" },
         "dt_s": scenario.step.dt,
         "duration_s": scenario.duration,
         "steps": result.steps,
@@ -198,7 +203,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
         );
         println!(
             "integrator      {} at dt = {} s, {} steps",
-            scenario.step.integrator.name(),
+            if args.linear { "linear model, exact zero-order hold" } else { scenario.step.integrator.name() },
             scenario.step.dt,
             result.steps
         );
