@@ -108,8 +108,14 @@ pub fn run(args: Args) -> Result<ExitCode> {
         w.write_record(&rec)?;
     }
     w.flush()?;
-    // plots: one Bode picture per output, e.g.
-    // crate::plots::bode(&freqs, &[BodeCurve { label, magnitude: mag[k].clone(), phase_deg: phase[k].clone() }], &title, &unit, &args.out.join(format!("bode_{input}_{name}.png")))
+    // One Bode picture per output (their units differ).
+    for (k, &o) in outputs.iter().enumerate() {
+        let c = CHANNELS[o];
+        let curve = crate::plots::BodeCurve { label: c.name.to_string(), magnitude: mag[k].clone(), phase_deg: phase[k].clone() };
+        let title = format!("{} response to {}", c.name, args.input);
+        let unit = format!("{}/{in_unit}", c.unit);
+        crate::plots::bode(&freqs, &[curve], &title, &unit, &args.out.join(format!("bode_{}_{}.png", args.input, c.name)))?;
+    }
 
     println!(
         "frequency response to {} ({} Hz to {} Hz, {} points{})",

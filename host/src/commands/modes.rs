@@ -89,8 +89,12 @@ pub fn run(args: Args) -> Result<ExitCode> {
             w.write_record(&rec)?;
         }
         w.flush()?;
-        // plots: one picture per undamped mode, e.g.
-        // crate::plots::mode_shape(&model, &lin.point.q, &m.shape, scale, &title, &dir.join(format!("mode_{k}.png")))
+        // One picture per undamped mode: the point that moves most moves 5 cm.
+        for (k, m) in modes.undamped.iter().enumerate() {
+            let scale = crate::plots::mode_scale(&model, &lin.point.q, &m.shape, 0.05).unwrap_or(1.0);
+            let title = format!("mode {k}: {:.2} Hz, {} (exaggerated x{scale:.3})", m.frequency_hz, labels[k]);
+            crate::plots::mode_shape(&model, &lin.point.q, &m.shape, scale, &title, &dir.join(format!("mode_{k:02}.png")))?;
+        }
     }
 
     if args.json {
