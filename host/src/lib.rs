@@ -2,9 +2,12 @@
 //!
 //! Everything that runs `halfcar-core` on a Linux host: the `halfcar`
 //! command line (`cli`, `commands`), scenarios (`scenario`), recorded time
-//! series (`trace`).
+//! series (`trace`), the real-time loop plumbing (`rt`) and the iceoryx2
+//! exchange with other processes (`ipc`).
 
 pub mod cli;
 pub mod commands;
+pub mod ipc;
+pub mod rt;
 pub mod scenario;
 pub mod trace;

@@ -1,0 +1,230 @@
+//! Payloads shared with other processes and languages. Each is `#[repr(C)]`
+//! with only `u64`/`f64`/`u32` fields and an explicit `type_name`, so a C
+//! struct or a Python `ctypes.Structure` with the same fields opens the same
+//! service. Offsets are checked in the tests below and listed in docs/ipc.md.
+
+use halfcar_core::{Input, Outputs, Plant, State, NQ, NS, NU, N_CHANNELS};
+use iceoryx2::prelude::ZeroCopySend;
+
+/// `StateSample::flags`: the loop is in fail-safe (torques forced to zero).
+pub const FLAG_FAIL_SAFE: u32 = 1 << 0;
+/// `StateSample::flags`: the input in use came from a client (else from the scenario).
+pub const FLAG_CLIENT_INPUT: u32 = 1 << 1;
+/// `StateSample::flags`: lock-step mode (time driven by step requests).
+pub const FLAG_LOCK_STEP: u32 = 1 << 2;
+/// `StateSample::flags`: the last step was refused; the state is the previous one.
+pub const FLAG_STEP_ERROR: u32 = 1 << 3;
+/// `StateSample::flags` (lock-step response): the request's input was rejected, no step taken.
+pub const FLAG_INPUT_REJECTED: u32 = 1 << 4;
+
+/// Columns of a recorded row: output channels, q, q̇, s, u (the order of `trace::Trace`).
+pub const ROW_LEN: usize = N_CHANNELS + 2 * NQ + NS + NU;
+
+/// The car after one model step. Service `<prefix>/state`.
+#[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
+#[type_name("halfcar::StateSample")]
+#[repr(C)]
+pub struct StateSample {
+    /// Published samples since the model started (1, 2, …).
+    pub seq: u64,
+    /// Model steps taken.
+    pub step: u64,
+    /// Simulated time [s].
+    pub time: f64,
+    /// `CLOCK_MONOTONIC` when the sample was written [ns].
+    pub monotonic_ns: u64,
+    /// Generalized coordinates, MODEL.md order [rad or m].
+    pub q: [f64; NQ],
+    /// Generalized velocities [rad/s or m/s].
+    pub qd: [f64; NQ],
+    /// Tire contact anchors `(s_F, s_R)` [m].
+    pub s: [f64; NS],
+    /// Input in use for the step: `T_F, T_R` [N·m], `eta_F, eta_R` [m], `η̇_F, η̇_R` [m/s].
+    pub input: [f64; NU],
+    /// Output channels in `Outputs::CHANNELS` order.
+    pub outputs: [f64; N_CHANNELS],
+    /// `FLAG_*` bits.
+    pub flags: u32,
+    /// Reserved, 0.
+    pub reserved: u32,
+    /// Sequence number of the client input in use (0: none).
+    pub input_seq: u64,
+    /// Client inputs accepted so far.
+    pub inputs_accepted: u64,
+    /// Client inputs rejected (non-finite or out of range) so far.
+    pub inputs_rejected: u64,
+    /// Times the loop entered fail-safe.
+    pub fail_safe_entries: u64,
+    /// Loop overruns so far (see `rt::pacer`).
+    pub overruns: u64,
+    /// Refused model steps so far.
+    pub step_errors: u64,
+}
+
+/// Drive torques and road from a client. Service `<prefix>/input`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
+#[type_name("halfcar::InputSample")]
+#[repr(C)]
+pub struct InputSample {
+    /// Client's sequence number (any increasing count; echoed in `StateSample::input_seq`).
+    pub seq: u64,
+    /// `(T_F, T_R)` [N·m].
+    pub torque: [f64; 2],
+    /// `(eta_F, eta_R)` [m].
+    pub road_height: [f64; 2],
+    /// `(η̇_F, η̇_R)` [m/s].
+    pub road_rate: [f64; 2],
+}
+
+/// A lock-step request: apply `input` for `steps` model steps and answer
+/// with the state after them. Service `<prefix>/step`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
+#[type_name("halfcar::StepRequest")]
+#[repr(C)]
+pub struct StepRequest {
+    /// The input and its sequence number.
+    pub input: InputSample,
+    /// Model steps to take (0: just report the current state).
+    pub steps: u32,
+    /// Reserved, 0.
+    pub reserved: u32,
+}
+
+impl InputSample {
+    /// The model input.
+    pub fn to_input(&self) -> Input {
+        Input {
+            torque: self.torque,
+            road_height: self.road_height,
+            road_rate: self.road_rate,
+        }
+    }
+
+    /// From a model input.
+    pub fn from_input(seq: u64, input: &Input) -> InputSample {
+        InputSample {
+            seq,
+            torque: input.torque,
+            road_height: input.road_height,
+            road_rate: input.road_rate,
+        }
+    }
+}
+
+impl StateSample {
+    /// All zeros.
+    pub const ZERO: StateSample = StateSample {
+        seq: 0,
+        step: 0,
+        time: 0.0,
+        monotonic_ns: 0,
+        q: [0.0; NQ],
+        qd: [0.0; NQ],
+        s: [0.0; NS],
+        input: [0.0; NU],
+        outputs: [0.0; N_CHANNELS],
+        flags: 0,
+        reserved: 0,
+        input_seq: 0,
+        inputs_accepted: 0,
+        inputs_rejected: 0,
+        fail_safe_entries: 0,
+        overruns: 0,
+        step_errors: 0,
+    };
+
+    /// Fill the model part (step, time, state, input, outputs) from `plant`.
+    /// No allocation.
+    pub fn set_model(&mut self, plant: &dyn Plant, input: &Input) {
+        let state = plant.state();
+        let out: &Outputs = plant.outputs();
+        self.step = out.step;
+        self.time = out.time;
+        self.q = state.q;
+        self.qd = state.qd;
+        self.s = state.s;
+        self.input = input.to_array();
+        self.outputs = out.values(state);
+    }
+
+    /// The state `(q, q̇, s)`.
+    pub fn state(&self) -> State {
+        State {
+            q: self.q,
+            qd: self.qd,
+            s: self.s,
+        }
+    }
+
+    /// Value of the output channel `name` (see `Outputs::CHANNELS`).
+    pub fn channel(&self, name: &str) -> Option<f64> {
+        Outputs::CHANNELS
+            .iter()
+            .position(|c| c.name == name)
+            .map(|i| self.outputs[i])
+    }
+
+    /// One recorded row in `trace::Trace` column order (channels, q, q̇, s, u),
+    /// so that a client's CSV lines up with `halfcar simulate`'s.
+    pub fn row(&self) -> [f64; ROW_LEN] {
+        let mut row = [0.0; ROW_LEN];
+        let parts: [&[f64]; 5] = [&self.outputs, &self.q, &self.qd, &self.s, &self.input];
+        let mut i = 0;
+        for part in parts {
+            row[i..i + part.len()].copy_from_slice(part);
+            i += part.len();
+        }
+        row
+    }
+}
+
+/// CSV header of `StateSample::row`, identical to `halfcar simulate`'s.
+pub fn csv_header() -> Vec<String> {
+    let t = crate::trace::Trace::new();
+    t.names
+        .iter()
+        .zip(&t.units)
+        .map(|(n, u)| format!("{n} [{u}]"))
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::mem::{align_of, offset_of, size_of};
+
+    #[test]
+    fn layouts_match_the_documented_offsets() {
+        // docs/ipc.md lists these; a C or Python client relies on them.
+        assert_eq!(offset_of!(StateSample, seq), 0);
+        assert_eq!(offset_of!(StateSample, monotonic_ns), 24);
+        assert_eq!(offset_of!(StateSample, q), 32);
+        assert_eq!(offset_of!(StateSample, qd), 120);
+        assert_eq!(offset_of!(StateSample, s), 208);
+        assert_eq!(offset_of!(StateSample, input), 224);
+        assert_eq!(offset_of!(StateSample, outputs), 272);
+        assert_eq!(offset_of!(StateSample, flags), 480);
+        assert_eq!(offset_of!(StateSample, input_seq), 488);
+        assert_eq!(offset_of!(StateSample, step_errors), 528);
+        assert_eq!(size_of::<StateSample>(), 536);
+        assert_eq!(size_of::<InputSample>(), 56);
+        assert_eq!(offset_of!(StepRequest, steps), 56);
+        assert_eq!(size_of::<StepRequest>(), 64);
+        assert_eq!(align_of::<StateSample>(), 8);
+    }
+
+    #[test]
+    fn row_matches_the_trace_columns() {
+        assert_eq!(csv_header().len(), ROW_LEN);
+        let mut s = StateSample::ZERO;
+        s.outputs[0] = 1.5;
+        s.q[0] = 2.5;
+        s.input[5] = 3.5;
+        let row = s.row();
+        let names = crate::trace::Trace::new().names;
+        let at = |n: &str| row[names.iter().position(|x| x == n).unwrap()];
+        assert_eq!(at("time"), 1.5);
+        assert_eq!(at("q.theta_f"), 2.5);
+        assert_eq!(row[ROW_LEN - 1], 3.5);
+    }
+}
