@@ -21,6 +21,10 @@ pub enum Command {
     Equilibrium(commands::equilibrium::Args),
     /// Evaluate the model at one state: M(q), every force element, q̈, ṡ, outputs.
     Inspect(commands::inspect::Args),
+    /// Run the model in real time, exchanging state and inputs over iceoryx2.
+    Run(commands::run::Args),
+    /// Talk to a running model: monitor the state, drive it, or step it in lock-step.
+    Client(commands::client::Args),
 }
 
 /// Parse the arguments, run the command, map errors to a message and exit code 1.
@@ -30,6 +34,8 @@ pub fn main() -> ExitCode {
         Command::Simulate(args) => commands::simulate::run(args),
         Command::Equilibrium(args) => commands::equilibrium::run(args),
         Command::Inspect(args) => commands::inspect::run(args),
+        Command::Run(args) => commands::run::run(args),
+        Command::Client(args) => commands::client::run(args),
     };
     match result {
         Ok(code) => code,

@@ -1,6 +1,8 @@
 //! One module per subcommand; `common` holds what they share.
 
+pub mod client;
 pub mod common;
 pub mod equilibrium;
 pub mod inspect;
+pub mod run;
 pub mod simulate;

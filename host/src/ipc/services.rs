@@ -67,10 +67,16 @@ fn service_name(name: &str) -> Result<ServiceName> {
     ServiceName::new(name).map_err(|e| anyhow!("invalid service name `{name}`: {e:?}"))
 }
 
+/// iceoryx2 logs only errors (its "no config file" notice is expected).
+fn quiet_logs() {
+    iceoryx2::prelude::set_log_level(LogLevel::Error);
+}
+
 /// A node named `name`, with iceoryx2's own signal handling off (the
 /// process's handler in `rt::signals` decides when to stop).
 pub fn node(name: &str) -> Result<IpcNode> {
-    iceoryx2::prelude::set_log_level(LogLevel::Warn);
+    quiet_logs();
+    
     let node_name = NodeName::new(name).map_err(|e| anyhow!("invalid node name `{name}`: {e:?}"))?;
     NodeBuilder::new()
         .name(&node_name)
@@ -83,6 +89,7 @@ pub fn node(name: &str) -> Result<IpcNode> {
 /// behind: their shared memory, files under the iceoryx2 root and their
 /// ports in every service. Returns the number of dead nodes cleaned.
 pub fn cleanup_dead_nodes() -> Result<usize> {
+    quiet_logs();
     let mut dead = Vec::new();
     Node::<Ipc>::list(Config::global_config(), |state| {
         if let NodeState::Dead(view) = state {

@@ -1,0 +1,206 @@
+//! One period of the real-time loop: take client inputs, step the model,
+//! publish each step, wake the clients. Everything the loop body touches is
+//! owned here and built before the loop starts; `period` and `serve` do not
+//! allocate, lock or log (tests/rt_noalloc.rs proves it).
+
+use crate::ipc::gate::{InputGate, Source};
+use crate::ipc::payload::{
+    StateSample, FLAG_CLIENT_INPUT, FLAG_FAIL_SAFE, FLAG_INPUT_REJECTED, FLAG_LOCK_STEP,
+    FLAG_STEP_ERROR,
+};
+use crate::ipc::services::{ModelPorts, StepServer};
+use crate::rt::clock::now_ns;
+use crate::rt::stats::Latency;
+use crate::scenario::Scenario;
+use halfcar_core::{Input, Model, Plant};
+
+/// Per-cycle timing and counts.
+#[derive(Default)]
+pub struct CycleStats {
+    /// Wake-up latency: wake time − deadline [ns].
+    pub wake: Latency,
+    /// Model step(s) of one period [ns].
+    pub compute: Latency,
+    /// Loan + write + send of one sample [ns].
+    pub publish: Latency,
+    /// Samples the log queue had no room for (the logger fell behind).
+    pub log_dropped: u64,
+    /// Samples that could not be published.
+    pub publish_failures: u64,
+    /// Periods run.
+    pub periods: u64,
+}
+
+/// A bounded lock-free queue to the slow (logging) thread.
+pub type LogProducer<'q> = heapless::spsc::Producer<'q, StateSample>;
+
+/// Everything one period needs.
+pub struct Cycle<'q> {
+    pub plant: Box<dyn Plant + Send>,
+    pub model: Model,
+    pub scenario: Scenario,
+    pub gate: InputGate,
+    pub ports: ModelPorts,
+    /// Model steps per period.
+    pub steps_per_period: u32,
+    /// Overruns so far, copied into each sample (the pacer owns the count).
+    pub overruns: u64,
+    /// Log every step (`true`, for CSV) or only the last of each period.
+    pub log_every_step: bool,
+    pub log: Option<LogProducer<'q>>,
+    pub stats: CycleStats,
+    sample: StateSample,
+    step_errors: u64,
+}
+
+impl<'q> Cycle<'q> {
+    /// A cycle at the plant's current state; `input0` is the input in effect.
+    pub fn new(
+        plant: Box<dyn Plant + Send>,
+        model: Model,
+        scenario: Scenario,
+        gate: InputGate,
+        ports: ModelPorts,
+        steps_per_period: u32,
+        input0: &Input,
+    ) -> Cycle<'q> {
+        let mut sample = StateSample::ZERO;
+        sample.set_model(plant.as_ref(), input0);
+        Cycle {
+            plant,
+            model,
+            scenario,
+            gate,
+            ports,
+            steps_per_period,
+            overruns: 0,
+            log_every_step: false,
+            log: None,
+            stats: CycleStats::default(),
+            sample,
+            step_errors: 0,
+        }
+    }
+
+    /// The last sample written.
+    pub fn sample(&self) -> &StateSample {
+        &self.sample
+    }
+
+    /// Publish the current sample again with a fresh sequence number (the
+    /// initial state, before the first step).
+    pub fn publish_current(&mut self) {
+        self.publish(true);
+    }
+
+    /// Run one period at `now_ns`: drain the input service, step
+    /// `steps_per_period` times, publishing each step, then notify.
+    pub fn period(&mut self, now_ns_at_wake: u64) {
+        while let Ok(Some(received)) = self.ports.input.receive() {
+            self.gate.offer(&*received, now_ns_at_wake);
+        }
+        let scenario_input = self
+            .scenario
+            .input(&self.model, self.plant.time(), self.plant.state());
+        let (client_input, source, input_seq) = self.gate.select(now_ns_at_wake, &scenario_input);
+        let mut flags = match source {
+            Source::Scenario => 0,
+            Source::Client => FLAG_CLIENT_INPUT,
+            Source::FailSafe => FLAG_FAIL_SAFE,
+        };
+        let mut compute = 0;
+        for i in 0..self.steps_per_period {
+            let input = match source {
+                Source::Scenario if i > 0 => {
+                    self.scenario
+                        .input(&self.model, self.plant.time(), self.plant.state())
+                }
+                Source::Scenario => scenario_input,
+                _ => client_input,
+            };
+            let t0 = now_ns();
+            let ok = self.plant.step(&input).is_ok();
+            compute += now_ns() - t0;
+            if !ok {
+                self.step_errors += 1;
+                flags |= FLAG_STEP_ERROR;
+            } else {
+                flags &= !FLAG_STEP_ERROR;
+            }
+            self.sample.set_model(self.plant.as_ref(), &input);
+            self.sample.flags = flags;
+            self.sample.input_seq = input_seq;
+            let last = i + 1 == self.steps_per_period;
+            self.publish(self.log_every_step || last);
+        }
+        self.stats.compute.record(compute);
+        self.stats.periods += 1;
+        let _ = self.ports.wakeup.notify();
+    }
+
+    /// Lock-step: answer every pending step request (the client's input for
+    /// the requested number of steps, then the resulting state). Returns the
+    /// number of requests served.
+    pub fn serve(&mut self, server: &StepServer) -> usize {
+        let mut served = 0;
+        while let Ok(Some(request)) = server.receive() {
+            let req = *request.payload();
+            served += 1;
+            let mut flags = FLAG_LOCK_STEP;
+            if self.gate.is_valid(&req.input) {
+                self.gate.accepted += 1;
+                let input = req.input.to_input();
+                let t0 = now_ns();
+                for _ in 0..req.steps {
+                    if self.plant.step(&input).is_err() {
+                        self.step_errors += 1;
+                        flags |= FLAG_STEP_ERROR;
+                        break;
+                    }
+                    self.sample.set_model(self.plant.as_ref(), &input);
+                    self.sample.flags = flags | FLAG_CLIENT_INPUT;
+                    self.sample.input_seq = req.input.seq;
+                    self.publish(self.log_every_step);
+                }
+                self.stats.compute.record(now_ns() - t0);
+                flags |= FLAG_CLIENT_INPUT;
+            } else {
+                self.gate.rejected += 1;
+                flags |= FLAG_INPUT_REJECTED;
+            }
+            self.sample.flags = flags;
+            self.sample.input_seq = req.input.seq;
+            self.fill_counters();
+            let _ = request.send_copy(self.sample);
+            let _ = self.ports.wakeup.notify();
+        }
+        served
+    }
+
+    fn fill_counters(&mut self) {
+        let s = &mut self.sample;
+        s.inputs_accepted = self.gate.accepted;
+        s.inputs_rejected = self.gate.rejected;
+        s.fail_safe_entries = self.gate.fail_safe_entries;
+        s.overruns = self.overruns;
+        s.step_errors = self.step_errors;
+    }
+
+    fn publish(&mut self, log: bool) {
+        self.fill_counters();
+        self.sample.seq += 1;
+        let t0 = now_ns();
+        self.sample.monotonic_ns = t0;
+        if !self.ports.publish(&self.sample) {
+            self.stats.publish_failures += 1;
+        }
+        self.stats.publish.record(now_ns() - t0);
+        if log {
+            if let Some(q) = self.log.as_mut() {
+                if q.enqueue(self.sample).is_err() {
+                    self.stats.log_dropped += 1;
+                }
+            }
+        }
+    }
+}
