@@ -1,0 +1,121 @@
+//! What the loop body allocates, measured with a counting global allocator
+//! around `Cycle::period` and `Cycle::serve` after a warm-up, with a client
+//! publishing inputs and subscribing meanwhile (the paths with a connected
+//! peer).
+//!
+//! Taking and validating inputs, the model steps, the wake-up notification
+//! and the log queue allocate nothing. iceoryx2 0.10 itself allocates one
+//! small block per loan (`SampleMutUninit::new` → `ChunkMutSharedState::new`
+//! puts the loan's bookkeeping in an `Rc`) and frees it at `send`: so the
+//! exact property is "one block of at most 64 bytes per sent sample, never
+//! more than one live, none left", which is what is asserted. It fails if
+//! anything else in the loop starts allocating.
+
+use allocation_counter::{measure, opt_out};
+use halfcar_core::{Model, Params};
+use halfcar_host::commands::common::{build_plant, PlantKind};
+use halfcar_host::ipc::gate::InputGate;
+use halfcar_host::ipc::payload::{InputSample, StateSample, StepRequest};
+use halfcar_host::ipc::services::{self, ModelPorts, Names};
+use halfcar_host::rt::clock::now_ns;
+use halfcar_host::rt::cycle::Cycle;
+use halfcar_host::scenario::Scenario;
+
+mod ipc_common;
+
+#[test]
+fn loop_body_allocates_only_iceoryx2_loan_blocks() {
+    let _dog = ipc_common::Watchdog::new("noalloc", std::time::Duration::from_secs(60));
+    let names = Names::new(&ipc_common::unique_prefix("noalloc")).unwrap();
+    let model = Model::new(Params::default()).unwrap();
+    let scenario = Scenario::standing_start();
+    let initial = scenario.initial_state(&model).unwrap();
+    let input0 = scenario.input(&model, 0.0, &initial);
+    let plant = build_plant(PlantKind::Nonlinear, &model, &scenario, initial, input0).unwrap();
+    let (ports, _) = ModelPorts::open(&names).unwrap();
+
+    let client = services::node("noalloc-client").unwrap();
+    let inputs = services::input_service(&client, &names).unwrap().publisher_builder().create().unwrap();
+    let states = services::state_service(&client, &names).unwrap().subscriber_builder().create().unwrap();
+
+    let mut queue: heapless::spsc::Queue<StateSample, 64> = heapless::spsc::Queue::new();
+    let (producer, mut consumer) = queue.split();
+    let gate = InputGate::new(scenario.step.limits, 1_000_000_000);
+    let mut cycle = Cycle::new(plant, model, scenario, gate, ports, 4, &input0);
+    cycle.log = Some(producer);
+    cycle.log_every_step = true;
+
+    let mut seq = 0;
+    let mut send = |torque: f64| {
+        seq += 1;
+        let s = InputSample { seq, torque: [0.0, torque], ..Default::default() };
+        inputs.send_copy(s).unwrap();
+    };
+    let mut drain = || {
+        while consumer.dequeue().is_some() {}
+        while let Ok(Some(_)) = states.receive() {}
+    };
+    // Warm-up: first use of every path (lazy connection set-up may allocate).
+    for _ in 0..20 {
+        send(100.0);
+        send(f64::NAN);
+        cycle.period(now_ns());
+        drain();
+    }
+    let before = cycle.sample().step;
+    let info = measure(|| {
+        for i in 0..200 {
+            opt_out(|| {
+                send(if i % 3 == 0 { 1e9 } else { 150.0 });
+                drain();
+            });
+            cycle.period(now_ns());
+        }
+    });
+    assert_eq!(cycle.sample().step - before, 800, "4 steps per period were taken");
+    assert!(cycle.sample().inputs_rejected > 20, "bad inputs went through the gate");
+    assert_eq!(cycle.sample().input[1], 150.0, "the latest valid input is in use");
+    // 800 state samples were published in the window: one loan block each.
+    assert_eq!(info.count_total, 800, "allocations beyond one per published sample: {info:?}");
+    assert!(info.bytes_max <= 64 && info.count_max <= 1, "{info:?}");
+    assert_eq!(info.count_current, 0, "memory left allocated: {info:?}");
+
+    // Lock-step: serving a request (input check, steps, publish, respond).
+    let server = services::step_service(&cycle.ports.node, &names).unwrap().server_builder().create().unwrap();
+    let step_client = services::step_service(&client, &names).unwrap().client_builder().create().unwrap();
+    let mut round = |n: u64, measured: bool| -> (u64, u64) {
+        let pending = step_client
+            .send_copy(StepRequest { input: InputSample { seq: n, torque: [0.0, 50.0], ..Default::default() }, steps: (n % 4) as u32, reserved: 0 })
+            .unwrap();
+        let (mut allocs, mut bytes_max) = (0, 0);
+        loop {
+            if measured {
+                let info = measure(|| {
+                    cycle.serve(&server);
+                });
+                allocs += info.count_total;
+                bytes_max = bytes_max.max(info.bytes_max);
+                assert_eq!(info.count_current, 0);
+            } else {
+                cycle.serve(&server);
+            }
+            if let Ok(Some(r)) = pending.receive() {
+                assert_eq!(r.input_seq, n);
+                break;
+            }
+        }
+        drain();
+        (allocs, bytes_max)
+    };
+    for n in 1..=5 {
+        round(n, false);
+    }
+    for n in 6..=50 {
+        // iceoryx2 keeps one block per received request (`ActiveRequest`),
+        // per published step and per response: steps + 2, nothing else
+        // (each at most 128 bytes and freed again).
+        let (allocs, bytes_max) = round(n, true);
+        assert_eq!(allocs, n % 4 + 2, "request {n} ({} steps): unexpected allocations", n % 4);
+        assert!(bytes_max <= 128, "request {n}: {bytes_max} bytes");
+    }
+}
