@@ -215,9 +215,9 @@ fn monitor(names: &Names, a: &MonitorArgs) -> Result<serde_json::Value> {
             lost = true;
             lost_events += 1;
             eprintln!(
-                "model lost: no state for {:.0} ms ({} dead iceoryx2 node(s))",
+                "model lost: no state for {:.0} ms ({} dead model node(s))",
                 (now - last_rx) as f64 / 1e6,
-                services::count_dead_nodes()
+                services::count_dead_nodes(Some(services::MODEL_NODE))
             );
         }
         if !a.quiet && now - last_status >= 500_000_000 {

@@ -29,6 +29,9 @@ pub type StepServer = iceoryx2::port::server::Server<Ipc, StepRequest, (), State
 /// Lock-step client.
 pub type StepClient = iceoryx2::port::client::Client<Ipc, StepRequest, (), StateSample, ()>;
 
+/// Node name of the model process.
+pub const MODEL_NODE: &str = "halfcar-run";
+
 /// Default prefix of the service names.
 pub const DEFAULT_PREFIX: &str = "halfcar";
 
@@ -107,12 +110,19 @@ pub fn cleanup_dead_nodes() -> Result<usize> {
     Ok(cleaned)
 }
 
-/// Number of dead nodes right now (a client uses it to tell that the model died).
-pub fn count_dead_nodes() -> usize {
+/// Number of dead nodes right now (a client uses it to tell that the model
+/// died); with `name`, only nodes of that name (`halfcar-run` is the model).
+pub fn count_dead_nodes(name: Option<&str>) -> usize {
+    use iceoryx2::node::NodeView;
     let mut n = 0;
     let _ = Node::<Ipc>::list(Config::global_config(), |state| {
-        if matches!(state, NodeState::Dead(_)) {
-            n += 1;
+        if let NodeState::Dead(view) = state {
+            let matches = match (name, view.details()) {
+                (None, _) => true,
+                (Some(want), Some(d)) => d.name().as_str() == want,
+                (Some(_), None) => false,
+            };
+            n += matches as usize;
         }
         CallbackProgression::Continue
     });
@@ -206,7 +216,7 @@ impl ModelPorts {
     /// and create the model's ports.
     pub fn open(names: &Names) -> Result<(ModelPorts, usize)> {
         let cleaned = cleanup_dead_nodes()?;
-        let node = node("halfcar-run")?;
+        let node = node(MODEL_NODE)?;
         let state = state_service(&node, names)?
             .publisher_builder()
             .create()
