@@ -97,7 +97,7 @@ impl<'q> Cycle<'q> {
     /// `steps_per_period` times, publishing each step, then notify.
     pub fn period(&mut self, now_ns_at_wake: u64) {
         while let Ok(Some(received)) = self.ports.input.receive() {
-            self.gate.offer(&*received, now_ns_at_wake);
+            self.gate.offer(&received, now_ns_at_wake);
         }
         let scenario_input = self
             .scenario
