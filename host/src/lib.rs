@@ -2,12 +2,13 @@
 //!
 //! Everything that runs `halfcar-core` on a Linux host: the `halfcar`
 //! command line (`cli`, `commands`), scenarios (`scenario`), recorded time
-//! series (`trace`), the real-time loop plumbing (`rt`) and the iceoryx2
-//! exchange with other processes (`ipc`).
+//! series (`trace`), pictures (`plots`), the real-time loop plumbing (`rt`)
+//! and the iceoryx2 exchange with other processes (`ipc`).
 
 pub mod cli;
 pub mod commands;
 pub mod ipc;
+pub mod plots;
 pub mod rt;
 pub mod scenario;
 pub mod trace;
