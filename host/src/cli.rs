@@ -15,6 +15,10 @@ pub struct Cli {
 
 #[derive(Subcommand, Debug)]
 pub enum Command {
+    /// Run the model in real time, exchanging state and inputs over iceoryx2.
+    Run(commands::run::Args),
+    /// Talk to a running model: monitor the state, drive it, or step it in lock-step.
+    Client(commands::client::Args),
     /// Run the scenario offline, as fast as possible (default: the 300 N·m standing start).
     Simulate(commands::simulate::Args),
     /// Find the static equilibrium and judge its stability.
@@ -39,6 +43,8 @@ pub fn main() -> ExitCode {
         Command::Linearize(args) => commands::linearize::run(args),
         Command::Modes(args) => commands::modes::run(args),
         Command::Frf(args) => commands::frf::run(args),
+        Command::Run(args) => commands::run::run(args),
+        Command::Client(args) => commands::client::run(args),
     };
     match result {
         Ok(code) => code,

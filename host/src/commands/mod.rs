@@ -1,9 +1,11 @@
 //! One module per subcommand; `common` holds what they share.
 
+pub mod client;
 pub mod common;
 pub mod equilibrium;
 pub mod frf;
 pub mod inspect;
 pub mod linearize;
 pub mod modes;
+pub mod run;
 pub mod simulate;
