@@ -21,6 +21,10 @@ pub enum Command {
     Equilibrium(commands::equilibrium::Args),
     /// Evaluate the model at one state: M(q), every force element, q̈, ṡ, outputs.
     Inspect(commands::inspect::Args),
+    /// Print the parameters as a ready-to-edit TOML file (defaults, or --params/--scenario applied).
+    Params(commands::params::Args),
+    /// Run the scenario once per value of one parameter, in parallel; CSV and plot of a figure.
+    Sweep(commands::sweep::Args),
 }
 
 /// Parse the arguments, run the command, map errors to a message and exit code 1.
@@ -30,6 +34,8 @@ pub fn main() -> ExitCode {
         Command::Simulate(args) => commands::simulate::run(args),
         Command::Equilibrium(args) => commands::equilibrium::run(args),
         Command::Inspect(args) => commands::inspect::run(args),
+        Command::Params(args) => commands::params::run(args),
+        Command::Sweep(args) => commands::sweep::run(args),
     };
     match result {
         Ok(code) => code,

@@ -1,10 +1,12 @@
 //! # halfcar-host
 //!
 //! Everything that runs `halfcar-core` on a Linux host: the `halfcar`
-//! command line (`cli`, `commands`), scenarios (`scenario`), recorded time
-//! series (`trace`).
+//! command line (`cli`, `commands`), scenarios (`scenario`), parameter
+//! files (`paramfile`), progress bars (`progress`), recorded time series (`trace`).
 
 pub mod cli;
 pub mod commands;
+pub mod paramfile;
+pub mod progress;
 pub mod scenario;
 pub mod trace;

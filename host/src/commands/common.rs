@@ -1,23 +1,53 @@
 //! Options and helpers shared by the subcommands.
 
+use crate::scenario::Scenario;
 use anyhow::{bail, Context, Result};
 use halfcar_core::{Model, Params};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
-/// Options that choose the car.
+/// Options that choose the car (and, for commands that run one, the scenario).
 #[derive(clap::Args, Debug, Clone, Default)]
 pub struct ModelArgs {
     /// Switch the wings on (MODEL.md element 9).
     #[arg(long)]
     pub wings: bool,
+    /// Parameter file (TOML, `name = value` in SI units) overriding the
+    /// MODEL.md defaults; `halfcar params` prints a template.
+    #[arg(long, value_name = "FILE")]
+    pub params: Option<PathBuf>,
+    /// Scenario file (TOML): duration, step, drive, road, start state;
+    /// default: the built-in 300 N·m standing start (examples/standing-start.toml).
+    #[arg(long, value_name = "FILE")]
+    pub scenario: Option<PathBuf>,
 }
 
 impl ModelArgs {
+    /// The scenario and the parameters these options select. Parameters:
+    /// MODEL.md defaults, then the scenario's `params` file, then `--params`.
+    /// Wings are on if `--wings`, the scenario or a parameter file says so.
+    pub fn resolve(&self) -> Result<(Scenario, Params)> {
+        let mut scenario = match &self.scenario {
+            Some(path) => Scenario::from_file(path)?,
+            None => Scenario::standing_start(),
+        };
+        let mut params = Params::default();
+        for file in [&scenario.params_file, &self.params].into_iter().flatten() {
+            params = crate::paramfile::apply_file(&params, file)?;
+        }
+        let wings = self.wings || scenario.wings || params.wings;
+        scenario.wings = wings;
+        params.wings = wings;
+        Ok((scenario, params))
+    }
+
+    /// The scenario these options select (`--scenario`, or the built-in one).
+    pub fn scenario(&self) -> Result<Scenario> {
+        Ok(self.resolve()?.0)
+    }
+
     /// The parameters these options select.
     pub fn params(&self) -> Result<Params> {
-        let mut params = Params::default();
-        params.wings |= self.wings;
-        Ok(params)
+        Ok(self.resolve()?.1)
     }
 
     /// The validated model.

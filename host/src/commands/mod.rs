@@ -3,4 +3,6 @@
 pub mod common;
 pub mod equilibrium;
 pub mod inspect;
+pub mod params;
 pub mod simulate;
+pub mod sweep;

@@ -1,11 +1,11 @@
 //! `halfcar simulate`: the scenario run offline as fast as possible, with a
 //! CSV of every channel and a summary (time to 80 km/h, final speed, …).
 
-use super::common::{build_plant, ensure_dir, print_json, ModelArgs, PlantKind};
+use super::common::{build_plant, ensure_dir, print_json, ModelArgs};
 use crate::scenario::Scenario;
 use crate::trace::Trace;
 use anyhow::{bail, Result};
-use halfcar_core::{Integrator, Model, Plant};
+use halfcar_core::{Model, Plant};
 use serde_json::json;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -18,18 +18,18 @@ pub const SPEED_80_KMH: f64 = 80.0 / 3.6;
 pub struct Args {
     #[command(flatten)]
     pub model: ModelArgs,
-    /// Simulated duration [s].
-    #[arg(long, default_value_t = 60.0)]
-    pub duration: f64,
-    /// Model step [s].
-    #[arg(long, default_value_t = 1e-3)]
-    pub dt: f64,
-    /// Integrator: rk4, semi-implicit-euler, linearly-implicit-euler.
-    #[arg(long, default_value = "rk4")]
-    pub integrator: String,
-    /// Integrator substeps per step.
-    #[arg(long, default_value_t = 1)]
-    pub substeps: u32,
+    /// Simulated duration [s] (default: the scenario's).
+    #[arg(long)]
+    pub duration: Option<f64>,
+    /// Model step [s] (default: the scenario's, 0.001 built in).
+    #[arg(long)]
+    pub dt: Option<f64>,
+    /// Integrator: rk4, semi-implicit-euler, linearly-implicit-euler (default: the scenario's).
+    #[arg(long)]
+    pub integrator: Option<String>,
+    /// Integrator substeps per step (default: the scenario's).
+    #[arg(long)]
+    pub substeps: Option<u32>,
     /// Output folder for the CSV time series (and pictures).
     #[arg(long, default_value = "out/simulate")]
     pub out: PathBuf,
@@ -52,23 +52,25 @@ pub struct RunResult {
 }
 
 impl Args {
-    /// The scenario these options select.
+    /// The scenario these options select: `--scenario` (or the built-in
+    /// one) with `--duration`, `--dt`, `--integrator`, `--substeps` overriding it.
     pub fn scenario(&self) -> Result<Scenario> {
-        let mut s = Scenario::standing_start();
-        s.duration = self.duration;
-        s.step.dt = self.dt;
-        s.step.substeps = self.substeps;
-        s.step.integrator = Integrator::from_name(&self.integrator).ok_or_else(|| {
-            let names: Vec<_> = Integrator::ALL.iter().map(|i| i.name()).collect();
-            anyhow::anyhow!(
-                "unknown integrator `{}` (choose one of {})",
-                self.integrator,
-                names.join(", ")
-            )
-        })?;
-        s.wings |= self.model.wings;
-        if !(self.duration.is_finite() && self.duration > 0.0) {
-            bail!("--duration must be a positive number of seconds");
+        let mut s = self.model.scenario()?;
+        if let Some(d) = self.duration {
+            if !(d.is_finite() && d > 0.0) {
+                bail!("--duration must be a positive number of seconds");
+            }
+            s.duration = d;
+        }
+        if let Some(dt) = self.dt {
+            s.step.dt = dt;
+        }
+        if let Some(n) = self.substeps {
+            s.step.substeps = n;
+        }
+        if let Some(name) = &self.integrator {
+            s.step.integrator =
+                crate::scenario::file::integrator_from_name(name).map_err(anyhow::Error::msg)?;
         }
         s.step.validate().map_err(|e| anyhow::anyhow!("{e}"))?;
         if self.record_every == 0 {
@@ -88,6 +90,7 @@ pub fn run_plant(
     let mut trace = Trace::new();
     let steps = scenario.steps();
     let start = Instant::now();
+    let progress = crate::progress::bar(steps, &scenario.name);
     let mut time_to_80kmh = None;
     let mut input = scenario.input(model, plant.time(), plant.state());
     trace.push(plant.outputs(), plant.state(), &input);
@@ -104,7 +107,11 @@ pub fn run_plant(
         if i % record_every == 0 || i == steps {
             trace.push(plant.outputs(), plant.state(), &input);
         }
+        if i % 4096 == 0 {
+            progress.set_position(i);
+        }
     }
+    progress.finish_and_clear();
     Ok(RunResult {
         trace,
         time_to_80kmh,
@@ -135,12 +142,11 @@ pub fn terminal_speed(model: &Model, t_r: f64) -> f64 {
 
 pub fn run(args: Args) -> Result<ExitCode> {
     let scenario = args.scenario()?;
-    let mut params = args.model.params()?;
-    params.wings = scenario.wings;
+    let params = args.model.params()?;
     let model = Model::new(params).map_err(|e| anyhow::anyhow!("invalid parameters: {e}"))?;
     let initial = scenario.initial_state(&model)?;
     let input0 = scenario.input(&model, 0.0, &initial);
-    let mut plant = build_plant(PlantKind::Nonlinear, &model, &scenario, initial, input0)?;
+    let mut plant = build_plant(scenario.model, &model, &scenario, initial, input0)?;
     let result = run_plant(plant.as_mut(), &model, &scenario, args.record_every)?;
     ensure_dir(&args.out)?;
     let csv = args.out.join("simulate.csv");

@@ -1,9 +1,20 @@
-//! What a run does: how long, with which step, from which state, with which
-//! drive torque and on which road. The built-in default is the standing
-//! start of the source report.
+//! What a run does: how long, with which model and step, from which state,
+//! with which drive torque and on which road. The built-in default is the
+//! standing start of the source report; `file` reads the same from TOML
+//! (`examples/*.toml`, documented in docs/scenarios.md).
 
+pub mod drive;
+pub mod file;
+pub mod iso8608;
+pub mod road;
+
+pub use drive::{Drive, DriveRow, TableMode};
+pub use road::{Road, RoadTable};
+
+use crate::commands::common::PlantKind;
 use anyhow::{Context, Result};
-use halfcar_core::{equilibrium, Input, Model, State, StepConfig};
+use halfcar_core::{equilibrium, Input, Model, State, StepConfig, NQ};
+use std::path::PathBuf;
 
 /// How the run starts.
 #[derive(Clone, Debug, PartialEq)]
@@ -12,47 +23,23 @@ pub enum Initial {
     Equilibrium,
     /// At a given state.
     State(State),
-}
-
-/// Drive torque per axle over time.
-#[derive(Clone, Debug, PartialEq)]
-pub enum Drive {
-    /// Constant `(T_F, T_R)` [N·m].
-    Constant([f64; 2]),
-}
-
-impl Drive {
-    /// Torques `(T_F, T_R)` at `time` [N·m].
-    pub fn torque(&self, _time: f64) -> [f64; 2] {
-        match self {
-            Drive::Constant(t) => *t,
-        }
-    }
-}
-
-/// Road height profile `eta(x)`.
-#[derive(Clone, Debug, PartialEq)]
-pub enum Road {
-    /// `eta = 0`.
-    Flat,
-}
-
-impl Road {
-    /// Height [m] and slope `d eta/dx` [1] at `x` [m].
-    pub fn height_and_slope(&self, _x: f64) -> (f64, f64) {
-        match self {
-            Road::Flat => (0.0, 0.0),
-        }
-    }
+    /// At rest-or-moving at the given `q`, `q̇`; the tire anchors are placed
+    /// so that the tread is undeflected (`e = 0`), as at the start of a run.
+    Given { q: [f64; NQ], qd: [f64; NQ] },
 }
 
 /// One run.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Scenario {
     /// Short name for reports.
     pub name: String,
     /// Simulated duration [s].
     pub duration: f64,
+    /// Which model advances the car.
+    pub model: PlantKind,
+    /// Parameter file the scenario names (already resolved against the
+    /// scenario file's folder); applied before any `--params` file.
+    pub params_file: Option<PathBuf>,
     /// Step settings (dt, substeps, integrator, input limits).
     pub step: StepConfig,
     /// Wings on.
@@ -72,6 +59,8 @@ impl Scenario {
         Scenario {
             name: "standing-start".into(),
             duration: 60.0,
+            model: PlantKind::Nonlinear,
+            params_file: None,
             step: StepConfig::default(),
             wings: false,
             initial: Initial::Equilibrium,
@@ -89,6 +78,11 @@ impl Scenario {
     pub fn initial_state(&self, model: &Model) -> Result<State> {
         match &self.initial {
             Initial::State(s) => Ok(*s),
+            Initial::Given { q, qd } => {
+                let mut s = State::at_rest(model, *q);
+                s.qd = *qd;
+                Ok(s)
+            }
             Initial::Equilibrium => {
                 let eq = model
                     .equilibrium(&equilibrium::initial_position(), &Default::default())
