@@ -75,6 +75,12 @@ impl Class {
     pub fn psd(self, n: f64) -> f64 {
         self.gd_n0() * (n / N0).powf(-WAVINESS)
     }
+
+    /// Height variance [m²] between spatial frequencies `n1 < n2`:
+    /// `∫ Gd dn = Gd(n0) n0² (1/n1 − 1/n2)` for waviness 2.
+    pub fn band_variance(self, n1: f64, n2: f64) -> f64 {
+        self.gd_n0() * N0 * N0 * (1.0 / n1 - 1.0 / n2)
+    }
 }
 
 /// Settings of a random road.
@@ -162,13 +168,21 @@ impl RandomRoad {
         let samples = (spec.length / spec.dx).round().max(1.0) as usize;
         let dx = spec.length / samples as f64;
         let dn = 1.0 / spec.length;
-        let first = (spec.n_min / dn).ceil() as usize;
-        let last = (spec.n_max / dn).floor() as usize;
+        // Cosine i stands for the band [(i − ½)Δn, (i + ½)Δn] clipped to
+        // [n_min, n_max], and carries that band's exact variance, so the
+        // bands tile [n_min, n_max] and the total variance is the integral
+        // of Gd over it (a plain Gd(n_i)Δn overstates the steep low end).
+        let first = (spec.n_min / dn - 0.5).ceil().max(1.0) as usize;
+        let last = (spec.n_max / dn + 0.5).floor() as usize;
         let mut rng = ChaCha8Rng::seed_from_u64(spec.seed);
         let mut heights = vec![0.0; samples + 1];
-        for i in first.max(1)..=last {
-            let n = i as f64 * dn;
-            let amplitude = (2.0 * spec.class.psd(n) * dn).sqrt();
+        for i in first..=last {
+            let lo = ((i as f64 - 0.5) * dn).max(spec.n_min);
+            let hi = ((i as f64 + 0.5) * dn).min(spec.n_max);
+            if hi <= lo {
+                continue;
+            }
+            let amplitude = (2.0 * spec.class.band_variance(lo, hi)).sqrt();
             // A uniform phase in [0, 2π) from the top 53 bits.
             let phase = 2.0 * PI * ((rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64);
             // cos(2π i j / samples + phase) by rotating a phasor, restarted
