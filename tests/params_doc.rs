@@ -1,0 +1,24 @@
+//! docs/scenarios.md lists every parameter (name, unit, default, meaning)
+//! exactly as `halfcar params --markdown` generates it from `Params::FIELDS`.
+
+use halfcar_core::Params;
+
+#[test]
+fn the_scenarios_doc_lists_every_parameter_as_generated() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/docs/scenarios.md");
+    let doc = std::fs::read_to_string(path).expect("docs/scenarios.md");
+    let block = doc
+        .split("<!-- params:begin -->\n")
+        .nth(1)
+        .and_then(|rest| rest.split("<!-- params:end -->").next())
+        .expect("params:begin/end markers in docs/scenarios.md");
+    assert_eq!(
+        block,
+        halfcar_host::paramfile::markdown_table(),
+        "regenerate the table with `halfcar params --markdown`"
+    );
+    for f in Params::FIELDS {
+        let row = format!("| `{}` | {} |", f.name, f.unit);
+        assert!(block.contains(&row), "{} missing from docs/scenarios.md", f.name);
+    }
+}
