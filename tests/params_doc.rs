@@ -22,3 +22,22 @@ fn the_scenarios_doc_lists_every_parameter_as_generated() {
         assert!(block.contains(&row), "{} missing from docs/scenarios.md", f.name);
     }
 }
+
+#[test]
+fn the_scenario_example_in_the_doc_is_valid() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/docs/scenarios.md");
+    let doc = std::fs::read_to_string(path).expect("docs/scenarios.md");
+    let mut checked = 0;
+    for block in doc.split("```toml\n").skip(1) {
+        let text = block.split("```").next().unwrap();
+        if text.contains("duration") {
+            halfcar_host::scenario::Scenario::from_toml(text, "doc")
+                .unwrap_or_else(|e| panic!("{e:#}\n{text}"));
+            checked += 1;
+        } else {
+            halfcar_host::paramfile::apply_toml(&Params::default(), text)
+                .unwrap_or_else(|e| panic!("{e}\n{text}"));
+        }
+    }
+    assert!(checked >= 1, "no scenario example found");
+}
