@@ -19,7 +19,11 @@ fn the_scenarios_doc_lists_every_parameter_as_generated() {
     );
     for f in Params::FIELDS {
         let row = format!("| `{}` | {} |", f.name, f.unit);
-        assert!(block.contains(&row), "{} missing from docs/scenarios.md", f.name);
+        assert!(
+            block.contains(&row),
+            "{} missing from docs/scenarios.md",
+            f.name
+        );
     }
 }
 

@@ -51,24 +51,29 @@ pub fn apply_toml(params: &Params, text: &str) -> Result<Params, String> {
     Ok(out)
 }
 
-/// "unknown parameter", with the closest name if one is close.
+/// "unknown parameter", with the closest names if any is close.
 pub fn unknown_reason(key: &str) -> String {
-    match closest_name(key) {
-        Some(name) => format!("unknown parameter (did you mean `{name}`?)"),
-        None => "unknown parameter (`halfcar params` lists them all)".into(),
+    let names: Vec<String> = closest_names(key)
+        .iter()
+        .map(|n| format!("`{n}`"))
+        .collect();
+    if names.is_empty() {
+        "unknown parameter (`halfcar params` lists them all)".into()
+    } else {
+        format!("unknown parameter (did you mean {}?)", names.join(" or "))
     }
 }
 
-/// The parameter name closest to `key`, if it is plausibly a typo.
-pub fn closest_name(key: &str) -> Option<&'static str> {
-    Params::FIELDS
-        .iter()
-        .map(|f| f.name)
-        .chain(["wings"])
-        .map(|name| (strsim::damerau_levenshtein(key, name), name))
-        .min()
-        .filter(|(d, name)| *d <= 2.max(name.len() / 3))
-        .map(|(_, name)| name)
+/// The parameter names closest to `key` (ties all given), if plausibly a typo.
+pub fn closest_names(key: &str) -> Vec<&'static str> {
+    let names = || Params::FIELDS.iter().map(|f| f.name).chain(["wings"]);
+    let distance = |name: &str| strsim::damerau_levenshtein(key, name);
+    let Some(best) = names().map(distance).min() else {
+        return Vec::new();
+    };
+    names()
+        .filter(|name| distance(name) == best && best <= 2.max(name.len() / 3))
+        .collect()
 }
 
 /// A TOML value that reads back as the same `f64`.
