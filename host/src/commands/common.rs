@@ -40,6 +40,22 @@ impl ModelArgs {
         Ok((scenario, params))
     }
 
+    /// The same options from the environment, for programs without a
+    /// command line of their own (benchmarks): `HALFCAR_PARAMS=FILE`,
+    /// `HALFCAR_SCENARIO=FILE`, `HALFCAR_WINGS=1`.
+    pub fn from_env() -> ModelArgs {
+        let path = |name| {
+            std::env::var_os(name)
+                .filter(|v| !v.is_empty())
+                .map(PathBuf::from)
+        };
+        ModelArgs {
+            wings: std::env::var("HALFCAR_WINGS").is_ok_and(|v| v == "1" || v == "true"),
+            params: path("HALFCAR_PARAMS"),
+            scenario: path("HALFCAR_SCENARIO"),
+        }
+    }
+
     /// The scenario these options select (`--scenario`, or the built-in one).
     pub fn scenario(&self) -> Result<Scenario> {
         Ok(self.resolve()?.0)

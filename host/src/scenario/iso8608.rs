@@ -215,7 +215,8 @@ impl RandomRoad {
     pub fn height_and_slope(&self, x: f64) -> (f64, f64) {
         let s = &self.spec;
         let d = x - s.start;
-        if !(d >= 0.0) {
+        // Before the start (or x = NaN): flat.
+        if d.is_nan() || d < 0.0 {
             return (0.0, 0.0);
         }
         let (h, slope) = self.table.height_and_slope(d.rem_euclid(s.length));

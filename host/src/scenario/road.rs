@@ -167,7 +167,7 @@ impl RoadTable {
     /// heights held (slope 0) outside the table.
     pub fn height_and_slope(&self, x: f64) -> (f64, f64) {
         let n = self.x.len();
-        if n == 1 || x <= self.x[0] {
+        if n == 1 || x <= self.x[0] || x.is_nan() {
             return (self.height[0], 0.0);
         }
         if x >= self.x[n - 1] {
