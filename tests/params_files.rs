@@ -222,3 +222,31 @@ fn a_given_initial_state_is_where_the_run_starts() {
     let t = get(landed.expect("lands"), "time [s]");
     assert!(t > 0.005 && t < 0.15, "lands at {t}");
 }
+
+#[test]
+fn the_scenario_chooses_the_linear_model_and_linear_overrides_it() {
+    let dir = temp_dir("scenario-linear");
+    let body = "duration = 1.0\n[drive]\nkind = \"constant\"\ntorque = [0.0, 100.0]\n";
+    let linear = write(&dir, "lin.toml", &format!("model = \"linear\"\n{body}"));
+    let nonlinear = write(&dir, "nonlin.toml", body);
+    let out = dir.join("out");
+    let speed = |args: &[&str]| -> f64 {
+        let mut all = vec![
+            "simulate",
+            "--json",
+            "--no-plots",
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        all.extend_from_slice(args);
+        let v: serde_json::Value = serde_json::from_str(&stdout_ok(&all)).unwrap();
+        v["final_speed_mps"].as_f64().unwrap()
+    };
+    let from_file = speed(&["--scenario", &linear]);
+    let from_flag = speed(&["--scenario", &nonlinear, "--linear"]);
+    let full = speed(&["--scenario", &nonlinear]);
+    assert_eq!(from_file, from_flag);
+    // Both models accelerate the car; they are different models.
+    assert!(from_file > 1.0 && full > 1.0);
+    assert_ne!(from_file, full);
+}

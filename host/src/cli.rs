@@ -25,6 +25,12 @@ pub enum Command {
     Params(commands::params::Args),
     /// Run the scenario once per value of one parameter, in parallel; CSV and plot of a figure.
     Sweep(commands::sweep::Args),
+    /// Linearize at the static equilibrium: M, D, K, B, A, C, D and the ZOH A_d, B_d (CSV or JSON).
+    Linearize(commands::linearize::Args),
+    /// Undamped and damped eigenmodes at the static equilibrium.
+    Modes(commands::modes::Args),
+    /// Frequency response (magnitude, phase) of the linearized model to road or torque input.
+    Frf(commands::frf::Args),
 }
 
 /// Parse the arguments, run the command, map errors to a message and exit code 1.
@@ -36,6 +42,9 @@ pub fn main() -> ExitCode {
         Command::Inspect(args) => commands::inspect::run(args),
         Command::Params(args) => commands::params::run(args),
         Command::Sweep(args) => commands::sweep::run(args),
+        Command::Linearize(args) => commands::linearize::run(args),
+        Command::Modes(args) => commands::modes::run(args),
+        Command::Frf(args) => commands::frf::run(args),
     };
     match result {
         Ok(code) => code,

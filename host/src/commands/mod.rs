@@ -2,7 +2,10 @@
 
 pub mod common;
 pub mod equilibrium;
+pub mod frf;
 pub mod inspect;
+pub mod linearize;
+pub mod modes;
 pub mod params;
 pub mod simulate;
 pub mod sweep;

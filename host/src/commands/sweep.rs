@@ -250,31 +250,13 @@ pub fn run(args: Args) -> Result<ExitCode> {
     })
 }
 
-/// Font family of the sweep plot: DejaVu Sans compiled in (licence in
-/// host/assets/fonts/), drawn by plotters' ab_glyph backend, so no system
-/// font library is needed. (When host/src/plots lands, its `ensure_font`
-/// registers the same font under the same name.)
-const FONT: &str = "sans-serif";
-
-fn ensure_font() -> Result<()> {
-    static FONT_BYTES: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
-    static OK: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
-    let ok = *OK.get_or_init(|| {
-        plotters::style::register_font(FONT, plotters::style::FontStyle::Normal, FONT_BYTES).is_ok()
-    });
-    if !ok {
-        bail!("the compiled-in font could not be loaded");
-    }
-    Ok(())
-}
-
 /// Plot `points` (parameter value, figure) as a line with markers into `png`.
 pub fn plot(png: &std::path::Path, param: &str, figure: &str, points: &[(f64, f64)]) -> Result<()> {
     use plotters::prelude::*;
     if points.is_empty() {
         bail!("no run produced `{figure}`");
     }
-    ensure_font()?;
+    crate::plots::ensure_font()?;
     let span = |v: &mut dyn Iterator<Item = f64>| {
         let (lo, hi) = v.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
             (a.min(x), b.max(x))
@@ -296,7 +278,10 @@ pub fn plot(png: &std::path::Path, param: &str, figure: &str, points: &[(f64, f6
         let root = BitMapBackend::new(png, (900, 600)).into_drawing_area();
         root.fill(&WHITE)?;
         let mut chart = ChartBuilder::on(&root)
-            .caption(format!("{figure} against {param}"), (FONT, 24))
+            .caption(
+                format!("{figure} against {param}"),
+                (crate::plots::FONT, 24),
+            )
             .margin(15)
             .x_label_area_size(50)
             .y_label_area_size(80)
@@ -305,8 +290,8 @@ pub fn plot(png: &std::path::Path, param: &str, figure: &str, points: &[(f64, f6
             .configure_mesh()
             .x_desc(x_desc)
             .y_desc(figure)
-            .label_style((FONT, 15))
-            .axis_desc_style((FONT, 17))
+            .label_style((crate::plots::FONT, 15))
+            .axis_desc_style((crate::plots::FONT, 17))
             .draw()?;
         chart.draw_series(LineSeries::new(
             points.iter().copied(),

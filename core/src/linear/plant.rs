@@ -1,0 +1,256 @@
+//! `LinearPlant`: the linearized model behind the `Plant` step API.
+//!
+//! Each step is the exact zero-order-hold update `x ← A_d x + B_d u` (the
+//! input held over the step, as the nonlinear `Simulator` holds it), so
+//! `StepConfig::substeps` and `integrator` do not apply. States and outputs
+//! are absolute: equilibrium plus deviation; the anchors stay at the
+//! equilibrium's and the tires never slide or lift off.
+//!
+//! Energy is that of the linear model: `kinetic = ½ δq̇ᵀ M δq̇`,
+//! `gravity = V_g0 + ∇V_g·δq`, `elastic = V_e0 − ∇V_g·δq + ½ δqᵀ K δq`
+//! (the subscript 0 values are the nonlinear model's at the equilibrium), so
+//! the total is `E0 + ½ δq̇ᵀ M δq̇ + ½ δqᵀ K δq`, conserved by the linear
+//! dynamics when damping and inputs are zero.
+
+use super::expm::zero_order_hold;
+use super::linearize::{Linearization, OutputMap, NY};
+use super::NX;
+use crate::coords::{NQ, NU};
+use crate::model::Energy;
+use crate::outputs::Outputs;
+use crate::simulator::{Plant, StepConfig, StepError};
+use crate::state::{Input, State};
+use nalgebra::{SMatrix, SVector};
+
+/// Largest allowed difference between an initial state's anchors and the
+/// equilibrium's [m]: the linear model has no anchor states.
+pub const ANCHOR_TOLERANCE: f64 = 1e-9;
+
+/// Rows of the step kernel: the 22 new states, then the three frame
+/// accelerations at the new state, then one zero row (an even count
+/// vectorizes without a remainder).
+const ROWS: usize = NX + 4;
+/// Columns: `(x, u)`.
+const COLS: usize = NX + NU;
+
+/// `[A_d B_d]` with the acceleration rows folded in
+/// (`acc = A_acc (A_d x + B_d u) + B_acc u`), stored by column so that the
+/// product is 28 fixed-length multiply-adds that the compiler vectorizes.
+#[derive(Clone, Debug)]
+struct Kernel {
+    cols: [[f64; ROWS]; COLS],
+}
+
+impl Kernel {
+    fn new(ad: &SMatrix<f64, NX, NX>, bd: &SMatrix<f64, NX, NU>, map: &OutputMap) -> Kernel {
+        let (ax, au) = map.acceleration_rows();
+        let acc_x = ax * ad;
+        let acc_u = ax * bd + au;
+        let mut cols = [[0.0; ROWS]; COLS];
+        for (j, col) in cols.iter_mut().enumerate() {
+            for (i, v) in col.iter_mut().enumerate().take(NX + 3) {
+                *v = match (i < NX, j < NX) {
+                    (true, true) => ad[(i, j)],
+                    (true, false) => bd[(i, j - NX)],
+                    (false, true) => acc_x[(i - NX, j)],
+                    (false, false) => acc_u[(i - NX, j - NX)],
+                };
+            }
+        }
+        Kernel { cols }
+    }
+
+    #[inline]
+    fn apply(&self, z: &[f64; COLS]) -> [f64; ROWS] {
+        let mut y = [0.0; ROWS];
+        for (col, &zj) in self.cols.iter().zip(z) {
+            for (yi, ci) in y.iter_mut().zip(col) {
+                *yi += ci * zj;
+            }
+        }
+        y
+    }
+}
+
+/// `½ vᵀ S v` for a symmetric 11×11 `S` stored by column.
+#[inline]
+fn quadratic(s: &[[f64; 12]; NQ], v: &[f64; NQ]) -> f64 {
+    let mut sv = [0.0; 12];
+    for (col, &vj) in s.iter().zip(v) {
+        for (a, c) in sv.iter_mut().zip(col) {
+            *a += c * vj;
+        }
+    }
+    0.5 * sv.iter().zip(v).map(|(a, b)| a * b).sum::<f64>()
+}
+
+fn by_column(m: &SMatrix<f64, NQ, NQ>) -> [[f64; 12]; NQ] {
+    let sym = (m + m.transpose()) * 0.5;
+    core::array::from_fn(|j| core::array::from_fn(|i| if i < NQ { sym[(i, j)] } else { 0.0 }))
+}
+
+/// The linearized model advanced by exact zero-order-hold steps.
+#[derive(Clone, Debug)]
+pub struct LinearPlant {
+    ad: SMatrix<f64, NX, NX>,
+    bd: SMatrix<f64, NX, NU>,
+    kernel: Kernel,
+    mass_cols: [[f64; 12]; NQ],
+    stiffness_cols: [[f64; 12]; NQ],
+    gravity: [f64; NQ],
+    /// `x` followed by the last input.
+    z: [f64; COLS],
+    accel: [f64; 3],
+    map: OutputMap,
+    y0: [f64; NY],
+    energy0: Energy,
+    point: State,
+    config: StepConfig,
+    state: State,
+    outputs: Outputs,
+    start_time: f64,
+    steps: u64,
+}
+
+impl LinearPlant {
+    /// Discretize `lin` at `config.dt` and start at the absolute `state`
+    /// (time 0) with `input` in effect. `state.s` must equal the
+    /// equilibrium's anchors.
+    pub fn new(
+        lin: &Linearization,
+        config: StepConfig,
+        state: State,
+        input: Input,
+    ) -> Result<LinearPlant, StepError> {
+        config.validate()?;
+        if let Some(i) = state.first_non_finite() {
+            return Err(StepError::NonFiniteState(i));
+        }
+        if state
+            .s
+            .iter()
+            .zip(&lin.point.s)
+            .any(|(a, b)| libm::fabs(a - b) > ANCHOR_TOLERANCE)
+        {
+            return Err(StepError::Config(
+                "the linear model holds the tire anchors at the equilibrium: the initial anchors must equal them",
+            ));
+        }
+        input.check(&config.limits).map_err(StepError::Input)?;
+        let (ad, bd) = zero_order_hold(&lin.a, &lin.b, config.dt)
+            .map_err(|_| StepError::Config("cannot discretize the linear model"))?;
+        let x = lin.deviation(&state);
+        let mut z = [0.0; COLS];
+        for (i, v) in z.iter_mut().enumerate() {
+            *v = if i < NX { x[i] } else { input.to_array()[i - NX] };
+        }
+        let u0 = SVector::<f64, NU>::from(input.to_array());
+        let acc0 = lin.outputs.acceleration_rows().0 * x + lin.outputs.acceleration_rows().1 * u0;
+        let mut plant = LinearPlant {
+            kernel: Kernel::new(&ad, &bd, &lin.outputs),
+            ad,
+            bd,
+            mass_cols: by_column(&lin.mass),
+            stiffness_cols: by_column(&lin.stiffness),
+            gravity: lin.gravity_gradient,
+            z,
+            accel: [acc0[0], acc0[1], acc0[2]],
+            map: lin.outputs,
+            y0: lin.y0,
+            energy0: lin.energy0,
+            point: lin.point,
+            config,
+            state,
+            outputs: Outputs::default(),
+            start_time: 0.0,
+            steps: 0,
+        };
+        plant.outputs = plant.outputs_of(&plant.z, plant.accel, 0.0, 0);
+        Ok(plant)
+    }
+
+    /// The deviation `x = (δq, δq̇)` from the equilibrium.
+    pub fn deviation(&self) -> SVector<f64, NX> {
+        SVector::from_fn(|i, _| self.z[i])
+    }
+
+    /// Discrete matrices `(A_d, B_d)` at the step `dt`.
+    pub fn discrete(&self) -> (&SMatrix<f64, NX, NX>, &SMatrix<f64, NX, NU>) {
+        (&self.ad, &self.bd)
+    }
+
+    /// Steps taken.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// Outputs of `z = (x, u)` with accelerations `acc`.
+    #[inline]
+    fn outputs_of(&self, z: &[f64; COLS], acc: [f64; 3], time: f64, step: u64) -> Outputs {
+        let dy = self.map.eval_with_accelerations(z, acc);
+        let y: [f64; NY] = core::array::from_fn(|i| self.y0[i] + dy[i]);
+        let dq: &[f64; NQ] = z[..NQ].try_into().unwrap_or(&[0.0; NQ]);
+        let dv: &[f64; NQ] = z[NQ..NX].try_into().unwrap_or(&[0.0; NQ]);
+        let lift: f64 = self.gravity.iter().zip(dq).map(|(g, d)| g * d).sum();
+        let energy = Energy {
+            kinetic: quadratic(&self.mass_cols, dv),
+            gravity: self.energy0.gravity + lift,
+            elastic: self.energy0.elastic - lift + quadratic(&self.stiffness_cols, dq),
+        };
+        Outputs {
+            time,
+            step,
+            speed: y[0],
+            accel: [y[1], y[2]],
+            pitch_accel: y[3],
+            pitch_rate: y[4],
+            wheel_speed: [y[5], y[6]],
+            wheel_surface_speed: [y[7], y[8]],
+            suspension_angle: [y[9], y[10]],
+            suspension_travel: [y[11], y[12]],
+            normal_force: [y[13], y[14]],
+            longitudinal_force: [y[15], y[16]],
+            sliding: [false; 2],
+            energy,
+        }
+    }
+}
+
+impl Plant for LinearPlant {
+    fn step(&mut self, input: &Input) -> Result<(), StepError> {
+        input.check(&self.config.limits).map_err(StepError::Input)?;
+        let u = input.to_array();
+        let mut z = self.z;
+        z[NX..].copy_from_slice(&u);
+        let next = self.kernel.apply(&z);
+        if let Some(i) = next[..NX].iter().position(|v| !v.is_finite()) {
+            // index in (q, q̇, s) order
+            return Err(StepError::NonFiniteState(i));
+        }
+        z[..NX].copy_from_slice(&next[..NX]);
+        let acc = [next[NX], next[NX + 1], next[NX + 2]];
+        let steps = self.steps + 1;
+        let time = self.start_time + steps as f64 * self.config.dt;
+        self.outputs = self.outputs_of(&z, acc, time, steps);
+        for i in 0..NQ {
+            self.state.q[i] = self.point.q[i] + z[i];
+            self.state.qd[i] = z[NQ + i];
+        }
+        self.z = z;
+        self.accel = acc;
+        self.steps = steps;
+        Ok(())
+    }
+
+    fn state(&self) -> &State {
+        &self.state
+    }
+
+    fn outputs(&self) -> &Outputs {
+        &self.outputs
+    }
+
+    fn config(&self) -> &StepConfig {
+        &self.config
+    }
+}
