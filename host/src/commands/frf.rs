@@ -42,8 +42,7 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> Result<ExitCode> {
-    if !(args.fmin.is_finite() && args.fmax.is_finite() && args.fmin > 0.0 && args.fmax > args.fmin)
-    {
+    if !(args.fmin.is_finite() && args.fmax.is_finite() && args.fmin > 0.0 && args.fmax > args.fmin) {
         bail!("need 0 < --fmin < --fmax (finite, in Hz)");
     }
     if !(2..=100_000).contains(&args.points) {
@@ -69,18 +68,12 @@ pub fn run(args: Args) -> Result<ExitCode> {
     let wheelbase = lin.wheelbase(&model);
     let delay = match (args.input.as_str(), args.speed) {
         ("road-delay", None) => bail!("--input road-delay needs --speed V [m/s]"),
-        (_, Some(v)) if !(v.is_finite() && v > 0.0) => {
-            bail!("--speed must be a positive number of m/s")
-        }
+        (_, Some(v)) if !(v.is_finite() && v > 0.0) => bail!("--speed must be a positive number of m/s"),
         (_, Some(v)) => wheelbase / v,
         (_, None) => 0.0,
     };
     let excitation = Excitation::from_name(&args.input, delay).ok_or_else(|| {
-        anyhow!(
-            "unknown input `{}` (choose from {})",
-            args.input,
-            Excitation::NAMES.join(", ")
-        )
+        anyhow!("unknown input `{}` (choose from {})", args.input, Excitation::NAMES.join(", "))
     })?;
     let freqs: Vec<f64> = (0..args.points)
         .map(|i| frf::log_point(args.fmin, args.fmax, args.points, i))
@@ -97,8 +90,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
     }
     ensure_dir(&args.out)?;
     let path = args.out.join(format!("frf_{}.csv", args.input));
-    let mut w = csv::Writer::from_path(&path)
-        .with_context(|| format!("cannot write {}", path.display()))?;
+    let mut w = csv::Writer::from_path(&path).with_context(|| format!("cannot write {}", path.display()))?;
     let in_unit = excitation.unit();
     let mut header = vec!["frequency [Hz]".to_string()];
     for &o in &outputs {
@@ -132,25 +124,18 @@ pub fn run(args: Args) -> Result<ExitCode> {
         args.fmax,
         args.points,
         if matches!(excitation, Excitation::RoadDelay { .. }) {
-            format!(
-                ", rear delay {delay:.4} s = wheelbase {wheelbase:.4} m / {} m/s",
-                args.speed.unwrap_or(0.0)
-            )
+            format!(", rear delay {delay:.4} s = wheelbase {wheelbase:.4} m / {} m/s", args.speed.unwrap_or(0.0))
         } else {
             String::new()
         }
     );
     for (k, &o) in outputs.iter().enumerate() {
-        let (i, peak) =
-            mag[k]
-                .iter()
-                .enumerate()
-                .fold((0, f64::MIN), |a, (i, &m)| if m > a.1 { (i, m) } else { a });
+        let (i, peak) = mag[k]
+            .iter()
+            .enumerate()
+            .fold((0, f64::MIN), |a, (i, &m)| if m > a.1 { (i, m) } else { a });
         let c = CHANNELS[o];
-        println!(
-            "  {:>15}: peak {peak:.4e} {}/{in_unit} at {:.3} Hz",
-            c.name, c.unit, freqs[i]
-        );
+        println!("  {:>15}: peak {peak:.4e} {}/{in_unit} at {:.3} Hz", c.name, c.unit, freqs[i]);
     }
     println!("table           {}", path.display());
     Ok(ExitCode::SUCCESS)

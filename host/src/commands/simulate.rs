@@ -190,7 +190,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
         "scenario": scenario.name,
         "wings": scenario.wings,
         "integrator": scenario.step.integrator.name(),
-        "plant": if args.linear { "linear" } else { "nonlinear" },
+        "plant": if kind == PlantKind::Linear { "linear" } else { "nonlinear" },
         "dt_s": scenario.step.dt,
         "duration_s": scenario.duration,
         "steps": result.steps,
@@ -214,7 +214,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
         );
         println!(
             "integrator      {} at dt = {} s, {} steps",
-            if args.linear {
+            if kind == PlantKind::Linear {
                 "linear model, exact zero-order hold"
             } else {
                 scenario.step.integrator.name()
