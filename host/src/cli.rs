@@ -25,6 +25,10 @@ pub enum Command {
     Equilibrium(commands::equilibrium::Args),
     /// Evaluate the model at one state: M(q), every force element, q̈, ṡ, outputs.
     Inspect(commands::inspect::Args),
+    /// Print the parameters as a ready-to-edit TOML file (defaults, or --params/--scenario applied).
+    Params(commands::params::Args),
+    /// Run the scenario once per value of one parameter, in parallel; CSV and plot of a figure.
+    Sweep(commands::sweep::Args),
     /// Linearize at the static equilibrium: M, D, K, B, A, C, D and the ZOH A_d, B_d (CSV or JSON).
     Linearize(commands::linearize::Args),
     /// Undamped and damped eigenmodes at the static equilibrium.
@@ -40,6 +44,8 @@ pub fn main() -> ExitCode {
         Command::Simulate(args) => commands::simulate::run(args),
         Command::Equilibrium(args) => commands::equilibrium::run(args),
         Command::Inspect(args) => commands::inspect::run(args),
+        Command::Params(args) => commands::params::run(args),
+        Command::Sweep(args) => commands::sweep::run(args),
         Command::Linearize(args) => commands::linearize::run(args),
         Command::Modes(args) => commands::modes::run(args),
         Command::Frf(args) => commands::frf::run(args),

@@ -7,5 +7,7 @@ pub mod frf;
 pub mod inspect;
 pub mod linearize;
 pub mod modes;
+pub mod params;
 pub mod run;
 pub mod simulate;
+pub mod sweep;

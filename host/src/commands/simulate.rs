@@ -5,7 +5,7 @@ use super::common::{build_plant, ensure_dir, print_json, ModelArgs, PlantKind};
 use crate::scenario::Scenario;
 use crate::trace::Trace;
 use anyhow::{bail, Result};
-use halfcar_core::{Integrator, Model, Plant};
+use halfcar_core::{Model, Plant};
 use serde_json::json;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -18,18 +18,18 @@ pub const SPEED_80_KMH: f64 = 80.0 / 3.6;
 pub struct Args {
     #[command(flatten)]
     pub model: ModelArgs,
-    /// Simulated duration [s].
-    #[arg(long, default_value_t = 60.0)]
-    pub duration: f64,
-    /// Model step [s].
-    #[arg(long, default_value_t = 1e-3)]
-    pub dt: f64,
-    /// Integrator: rk4, semi-implicit-euler, linearly-implicit-euler.
-    #[arg(long, default_value = "rk4")]
-    pub integrator: String,
-    /// Integrator substeps per step.
-    #[arg(long, default_value_t = 1)]
-    pub substeps: u32,
+    /// Simulated duration [s] (default: the scenario's).
+    #[arg(long)]
+    pub duration: Option<f64>,
+    /// Model step [s] (default: the scenario's, 0.001 built in).
+    #[arg(long)]
+    pub dt: Option<f64>,
+    /// Integrator: rk4, semi-implicit-euler, linearly-implicit-euler (default: the scenario's).
+    #[arg(long)]
+    pub integrator: Option<String>,
+    /// Integrator substeps per step (default: the scenario's).
+    #[arg(long)]
+    pub substeps: Option<u32>,
     /// Output folder for the CSV time series (and pictures).
     #[arg(long, default_value = "out/simulate")]
     pub out: PathBuf,
@@ -58,23 +58,25 @@ pub struct RunResult {
 }
 
 impl Args {
-    /// The scenario these options select.
+    /// The scenario these options select: `--scenario` (or the built-in
+    /// one) with `--duration`, `--dt`, `--integrator`, `--substeps` overriding it.
     pub fn scenario(&self) -> Result<Scenario> {
-        let mut s = Scenario::standing_start();
-        s.duration = self.duration;
-        s.step.dt = self.dt;
-        s.step.substeps = self.substeps;
-        s.step.integrator = Integrator::from_name(&self.integrator).ok_or_else(|| {
-            let names: Vec<_> = Integrator::ALL.iter().map(|i| i.name()).collect();
-            anyhow::anyhow!(
-                "unknown integrator `{}` (choose one of {})",
-                self.integrator,
-                names.join(", ")
-            )
-        })?;
-        s.wings |= self.model.wings;
-        if !(self.duration.is_finite() && self.duration > 0.0) {
-            bail!("--duration must be a positive number of seconds");
+        let mut s = self.model.scenario()?;
+        if let Some(d) = self.duration {
+            if !(d.is_finite() && d > 0.0) {
+                bail!("--duration must be a positive number of seconds");
+            }
+            s.duration = d;
+        }
+        if let Some(dt) = self.dt {
+            s.step.dt = dt;
+        }
+        if let Some(n) = self.substeps {
+            s.step.substeps = n;
+        }
+        if let Some(name) = &self.integrator {
+            s.step.integrator =
+                crate::scenario::file::integrator_from_name(name).map_err(anyhow::Error::msg)?;
         }
         s.step.validate().map_err(|e| anyhow::anyhow!("{e}"))?;
         if self.record_every == 0 {
@@ -94,6 +96,7 @@ pub fn run_plant(
     let mut trace = Trace::new();
     let steps = scenario.steps();
     let start = Instant::now();
+    let progress = crate::progress::bar(steps, &scenario.name);
     let mut time_to_80kmh = None;
     let mut input = scenario.input(model, plant.time(), plant.state());
     trace.push(plant.outputs(), plant.state(), &input);
@@ -110,7 +113,11 @@ pub fn run_plant(
         if i % record_every == 0 || i == steps {
             trace.push(plant.outputs(), plant.state(), &input);
         }
+        if i % 4096 == 0 {
+            progress.set_position(i);
+        }
     }
+    progress.finish_and_clear();
     Ok(RunResult {
         trace,
         time_to_80kmh,
@@ -141,12 +148,16 @@ pub fn terminal_speed(model: &Model, t_r: f64) -> f64 {
 
 pub fn run(args: Args) -> Result<ExitCode> {
     let scenario = args.scenario()?;
-    let mut params = args.model.params()?;
-    params.wings = scenario.wings;
+    let params = args.model.params()?;
     let model = Model::new(params).map_err(|e| anyhow::anyhow!("invalid parameters: {e}"))?;
     let initial = scenario.initial_state(&model)?;
     let input0 = scenario.input(&model, 0.0, &initial);
-    let kind = if args.linear { PlantKind::Linear } else { PlantKind::Nonlinear };
+    // --linear overrides the scenario's `model`.
+    let kind = if args.linear {
+        PlantKind::Linear
+    } else {
+        scenario.model
+    };
     let mut plant = build_plant(kind, &model, &scenario, initial, input0)?;
     let result = run_plant(plant.as_mut(), &model, &scenario, args.record_every)?;
     ensure_dir(&args.out)?;
@@ -179,7 +190,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
         "scenario": scenario.name,
         "wings": scenario.wings,
         "integrator": scenario.step.integrator.name(),
-        "plant": if args.linear { "linear" } else { "nonlinear" },
+        "plant": if kind == PlantKind::Linear { "linear" } else { "nonlinear" },
         "dt_s": scenario.step.dt,
         "duration_s": scenario.duration,
         "steps": result.steps,
@@ -203,7 +214,11 @@ pub fn run(args: Args) -> Result<ExitCode> {
         );
         println!(
             "integrator      {} at dt = {} s, {} steps",
-            if args.linear { "linear model, exact zero-order hold" } else { scenario.step.integrator.name() },
+            if kind == PlantKind::Linear {
+                "linear model, exact zero-order hold"
+            } else {
+                scenario.step.integrator.name()
+            },
             scenario.step.dt,
             result.steps
         );
