@@ -166,6 +166,9 @@ fn rate_vector(r: &Rate) -> SVector<f64, NZ> {
     })
 }
 
+// Out of line: its 24×24 matrices (~14 KB) would otherwise sit in the frame
+// of every step, whichever method it uses.
+#[inline(never)]
 fn linearly_implicit(
     model: &Model,
     state: &State,

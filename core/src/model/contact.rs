@@ -91,7 +91,7 @@ impl Contact {
             }
             ContactLaw::Unilateral => {
                 c.normal_force = if penetration > 0.0 {
-                    elastic.max(0.0)
+                    libm::fmax(elastic, 0.0)
                 } else {
                     0.0
                 };

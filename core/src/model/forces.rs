@@ -203,7 +203,7 @@ impl Loads {
             }
             ForceElement::Wings => {
                 if p.wings {
-                    let ahead = v.max(0.0);
+                    let ahead = libm::fmax(v, 0.0);
                     for (w, c_l, c_d) in [
                         ([p.w_f_x, p.w_f_y], p.c_l_f, p.c_d_f),
                         ([p.w_r_x, p.w_r_y], p.c_l_r, p.c_d_r),

@@ -1,0 +1,54 @@
+//! halfcar on a Cortex-M: the static equilibrium and the nonlinear standing
+//! start, printed over semihosting as exact bit patterns so that a host test
+//! can compare them with its own run of the same code (`run.rs`).
+//!
+//! Output (one item a line): `steps N`, `z<i> <hex bits>` for the 24 state
+//! entries, `checksum <hex>`, `stack_equilibrium <bytes>`, `stack_run <bytes>`.
+//! It exits through semihosting: 0 on success, non-zero on any failure.
+#![no_std]
+#![no_main]
+
+mod run;
+mod stack;
+
+use cortex_m_rt::entry;
+use cortex_m_semihosting::{debug, hprintln};
+use panic_semihosting as _;
+
+#[entry]
+fn main() -> ! {
+    stack::paint();
+    let (model, start) = match run::equilibrium() {
+        Ok(found) => found,
+        Err(failure) => fail(failure),
+    };
+    let stack_equilibrium = stack::peak();
+    stack::paint();
+    let state = match run::standing_start(model, start, run::STEPS) {
+        Ok(state) => state,
+        Err(failure) => fail(failure),
+    };
+    let stack_run = stack::peak();
+
+    hprintln!("steps {}", run::STEPS);
+    for (i, v) in run::values(&state).enumerate() {
+        hprintln!("z{} {:016x}", i, v.to_bits());
+    }
+    hprintln!("checksum {:016x}", run::checksum(&state));
+    hprintln!("stack_equilibrium {}", stack_equilibrium);
+    hprintln!("stack_run {}", stack_run);
+    debug::exit(debug::EXIT_SUCCESS);
+    loop {}
+}
+
+fn fail(failure: run::Failure) -> ! {
+    let what = match failure {
+        run::Failure::Params => "default parameters refused",
+        run::Failure::Equilibrium => "no static equilibrium",
+        run::Failure::Start => "start state refused",
+        run::Failure::Step(_) => "a step was refused",
+    };
+    hprintln!("error {}", what);
+    debug::exit(debug::EXIT_FAILURE);
+    loop {}
+}
