@@ -1,0 +1,224 @@
+//! The firmware (firmware/) on QEMU's Cortex-M4F (f64 in software) and
+//! Cortex-M7 (f64 in hardware) must end the standing start in exactly the
+//! state that the host computes with the same code (`firmware/src/run.rs`)
+//! and the same maths (the core's `libm-force`), bit for bit. Also: the
+//! firmware's flash and peak stack stay within the budget of issue 5.
+//!
+//! Each firmware is built once per test run (release, into
+//! firmware/target/<cpu>, cargo's cache makes a rebuild cheap).
+
+mod external;
+
+#[path = "../firmware/src/run.rs"]
+#[allow(dead_code)]
+mod run;
+
+use external::{cargo, check, missing, root, run_with_timeout, runs};
+use std::collections::HashMap;
+use std::path::PathBuf;
+use std::sync::OnceLock;
+use std::time::Duration;
+
+const TARGET: &str = "thumbv7em-none-eabihf";
+
+#[derive(Clone, Copy, Debug)]
+enum Cpu {
+    /// mps2-an386: single-precision FPU, f64 in software.
+    CortexM4,
+    /// mps2-an500: double-precision FPU (built with target-cpu=cortex-m7).
+    CortexM7,
+}
+
+impl Cpu {
+    fn name(self) -> &'static str {
+        match self {
+            Cpu::CortexM4 => "cortex-m4",
+            Cpu::CortexM7 => "cortex-m7",
+        }
+    }
+    fn machine(self) -> &'static str {
+        match self {
+            Cpu::CortexM4 => "mps2-an386",
+            Cpu::CortexM7 => "mps2-an500",
+        }
+    }
+    fn rustflags(self) -> &'static str {
+        match self {
+            Cpu::CortexM4 => "",
+            Cpu::CortexM7 => "-C target-cpu=cortex-m7",
+        }
+    }
+}
+
+/// What the firmware printed.
+#[derive(Debug)]
+struct Report {
+    elf: PathBuf,
+    fields: HashMap<String, String>,
+}
+
+impl Report {
+    fn get(&self, key: &str) -> &str {
+        self.fields
+            .get(key)
+            .unwrap_or_else(|| panic!("firmware printed no `{key}`: {:?}", self.fields))
+    }
+    fn hex(&self, key: &str) -> u64 {
+        u64::from_str_radix(self.get(key), 16).unwrap_or_else(|e| panic!("`{key}`: {e}"))
+    }
+    fn number(&self, key: &str) -> u64 {
+        self.get(key).parse().unwrap_or_else(|e| panic!("`{key}`: {e}"))
+    }
+}
+
+fn tools_present() -> bool {
+    if !runs("qemu-system-arm", &["--version"]) {
+        return missing("qemu-system-arm not installed (Debian package qemu-system-arm)");
+    }
+    let rustup = std::process::Command::new("rustup")
+        .args(["target", "list", "--installed"])
+        .output();
+    if let Ok(out) = rustup {
+        if out.status.success() && !String::from_utf8_lossy(&out.stdout).contains(TARGET) {
+            return missing("rust target thumbv7em-none-eabihf not installed (rustup target add)");
+        }
+    }
+    true
+}
+
+/// Build the firmware for `cpu` and run it on QEMU (once per test run).
+fn firmware(cpu: Cpu) -> Option<&'static Report> {
+    static M4: OnceLock<Option<Report>> = OnceLock::new();
+    static M7: OnceLock<Option<Report>> = OnceLock::new();
+    let cell = match cpu {
+        Cpu::CortexM4 => &M4,
+        Cpu::CortexM7 => &M7,
+    };
+    cell.get_or_init(|| tools_present().then(|| build_and_run(cpu)))
+        .as_ref()
+}
+
+fn build_and_run(cpu: Cpu) -> Report {
+    let dir = root().join("firmware");
+    let target_dir = dir.join("target").join(cpu.name());
+    let build = run_with_timeout(
+        cargo(&dir)
+            .args(["build", "--release", "--target", TARGET])
+            .env("CARGO_TARGET_DIR", &target_dir)
+            .env("RUSTFLAGS", cpu.rustflags()),
+        Duration::from_secs(900),
+    );
+    check(&format!("firmware build for {}", cpu.name()), &build);
+    let elf = target_dir.join(TARGET).join("release").join("halfcar-firmware");
+    let run = run_with_timeout(
+        std::process::Command::new("qemu-system-arm")
+            .args(["-machine", cpu.machine(), "-cpu", cpu.name()])
+            .args(["-semihosting-config", "enable=on,target=native"])
+            .args(["-nographic", "-monitor", "none", "-serial", "none", "-kernel"])
+            .arg(&elf),
+        Duration::from_secs(120),
+    );
+    check(&format!("firmware on QEMU {}", cpu.machine()), &run);
+    let text = String::from_utf8_lossy(&run.stdout);
+    eprintln!("--- {} on {}:\n{text}", cpu.name(), cpu.machine());
+    let fields = text
+        .lines()
+        .filter_map(|line| line.split_once(' '))
+        .map(|(k, v)| (k.to_string(), v.trim().to_string()))
+        .collect();
+    Report { elf, fields }
+}
+
+/// The host's run of the same code: final state and checksum.
+fn host() -> &'static (halfcar_core::State, u64) {
+    static HOST: OnceLock<(halfcar_core::State, u64)> = OnceLock::new();
+    HOST.get_or_init(|| {
+        let (model, start) = run::equilibrium().expect("equilibrium on the host");
+        let state = run::standing_start(model, start, run::STEPS).expect("run on the host");
+        (state, run::checksum(&state))
+    })
+}
+
+fn assert_bit_identical(cpu: Cpu) {
+    let Some(report) = firmware(cpu) else { return };
+    let (state, checksum) = host();
+    assert_eq!(report.number("steps"), u64::from(run::STEPS));
+    let mut differ = Vec::new();
+    for (i, v) in run::values(state).enumerate() {
+        let target = report.hex(&format!("z{i}"));
+        if target != v.to_bits() {
+            differ.push(format!(
+                "z{i}: target {} ({target:016x}) host {v:e} ({:016x})",
+                f64::from_bits(target),
+                v.to_bits()
+            ));
+        }
+    }
+    assert!(differ.is_empty(), "{} differs from the host:\n{}", cpu.name(), differ.join("\n"));
+    assert_eq!(report.hex("checksum"), *checksum, "checksum printed by {}", cpu.name());
+}
+
+#[test]
+fn host_run_is_a_real_standing_start() {
+    // Guard against comparing two runs that did nothing: after 3 s at
+    // 300 N·m the car moves forward at several m/s and its wheels turn.
+    let (state, _) = host();
+    let speed = state.qd[halfcar_core::coords::X_F];
+    assert!(speed > 5.0 && speed < 40.0, "speed after 3 s: {speed} m/s");
+    assert!(state.q[halfcar_core::coords::X_F] > 5.0);
+    assert!(state.qd[halfcar_core::coords::THETA_WR] < 0.0, "rear wheel turns forward");
+}
+
+#[test]
+fn cortex_m7_hardware_f64_equals_host_bit_for_bit() {
+    assert_bit_identical(Cpu::CortexM7);
+}
+
+#[test]
+fn cortex_m4_software_f64_equals_host_bit_for_bit() {
+    assert_bit_identical(Cpu::CortexM4);
+}
+
+/// `.text` + `.rodata` (what goes to flash besides the vector table) from
+/// the ELF section headers.
+fn flash_sections(elf: &PathBuf) -> (u64, u64) {
+    use object::{Object, ObjectSection};
+    let data = std::fs::read(elf).expect("read firmware ELF");
+    let file = object::File::parse(&*data).expect("parse firmware ELF");
+    let size = |name: &str| file.section_by_name(name).map(|s| s.size()).unwrap_or(0);
+    (size(".text"), size(".rodata"))
+}
+
+#[test]
+fn firmware_fits_64_kib_flash_and_16_kib_stack() {
+    for cpu in [Cpu::CortexM4, Cpu::CortexM7] {
+        let Some(report) = firmware(cpu) else { return };
+        let (text, rodata) = flash_sections(&report.elf);
+        let stack_run = report.number("stack_run");
+        let stack_eq = report.number("stack_equilibrium");
+        println!(
+            "{}: .text {text} B, .rodata {rodata} B, peak stack: run (model + RK4) {stack_run} B, equilibrium {stack_eq} B",
+            cpu.name()
+        );
+        // A painted stack that was never touched would read 0: the run
+        // must have used some, and the measurement must see it.
+        assert!(stack_run > 1024, "{}: implausible stack measurement {stack_run}", cpu.name());
+        assert!(text + rodata < 64 * 1024, "{}: flash {} B over 64 KiB", cpu.name(), text + rodata);
+        assert!(stack_run < 16 * 1024, "{}: run stack {stack_run} B over 16 KiB", cpu.name());
+    }
+}
+
+#[test]
+fn core_with_defmt_builds_for_the_target() {
+    if !tools_present() {
+        return;
+    }
+    let out = run_with_timeout(
+        cargo(&root())
+            .args(["build", "--release", "-p", "halfcar-core", "--features", "defmt"])
+            .args(["--target", TARGET])
+            .env("CARGO_TARGET_DIR", root().join("firmware/target/core-defmt")),
+        Duration::from_secs(900),
+    );
+    check("halfcar-core --features defmt for thumbv7em-none-eabihf", &out);
+}
