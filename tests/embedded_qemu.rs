@@ -67,7 +67,9 @@ impl Report {
         u64::from_str_radix(self.get(key), 16).unwrap_or_else(|e| panic!("`{key}`: {e}"))
     }
     fn number(&self, key: &str) -> u64 {
-        self.get(key).parse().unwrap_or_else(|e| panic!("`{key}`: {e}"))
+        self.get(key)
+            .parse()
+            .unwrap_or_else(|e| panic!("`{key}`: {e}"))
     }
 }
 
@@ -109,12 +111,22 @@ fn build_and_run(cpu: Cpu) -> Report {
         Duration::from_secs(900),
     );
     check(&format!("firmware build for {}", cpu.name()), &build);
-    let elf = target_dir.join(TARGET).join("release").join("halfcar-firmware");
+    let elf = target_dir
+        .join(TARGET)
+        .join("release")
+        .join("halfcar-firmware");
     let run = run_with_timeout(
         std::process::Command::new("qemu-system-arm")
             .args(["-machine", cpu.machine(), "-cpu", cpu.name()])
             .args(["-semihosting-config", "enable=on,target=native"])
-            .args(["-nographic", "-monitor", "none", "-serial", "none", "-kernel"])
+            .args([
+                "-nographic",
+                "-monitor",
+                "none",
+                "-serial",
+                "none",
+                "-kernel",
+            ])
             .arg(&elf),
         Duration::from_secs(120),
     );
@@ -154,8 +166,18 @@ fn assert_bit_identical(cpu: Cpu) {
             ));
         }
     }
-    assert!(differ.is_empty(), "{} differs from the host:\n{}", cpu.name(), differ.join("\n"));
-    assert_eq!(report.hex("checksum"), *checksum, "checksum printed by {}", cpu.name());
+    assert!(
+        differ.is_empty(),
+        "{} differs from the host:\n{}",
+        cpu.name(),
+        differ.join("\n")
+    );
+    assert_eq!(
+        report.hex("checksum"),
+        *checksum,
+        "checksum printed by {}",
+        cpu.name()
+    );
 }
 
 #[test]
@@ -166,7 +188,10 @@ fn host_run_is_a_real_standing_start() {
     let speed = state.qd[halfcar_core::coords::X_F];
     assert!(speed > 5.0 && speed < 40.0, "speed after 3 s: {speed} m/s");
     assert!(state.q[halfcar_core::coords::X_F] > 5.0);
-    assert!(state.qd[halfcar_core::coords::THETA_WR] < 0.0, "rear wheel turns forward");
+    assert!(
+        state.qd[halfcar_core::coords::THETA_WR] < 0.0,
+        "rear wheel turns forward"
+    );
 }
 
 #[test]
@@ -202,9 +227,22 @@ fn firmware_fits_64_kib_flash_and_16_kib_stack() {
         );
         // A painted stack that was never touched would read 0: the run
         // must have used some, and the measurement must see it.
-        assert!(stack_run > 1024, "{}: implausible stack measurement {stack_run}", cpu.name());
-        assert!(text + rodata < 64 * 1024, "{}: flash {} B over 64 KiB", cpu.name(), text + rodata);
-        assert!(stack_run < 16 * 1024, "{}: run stack {stack_run} B over 16 KiB", cpu.name());
+        assert!(
+            stack_run > 1024,
+            "{}: implausible stack measurement {stack_run}",
+            cpu.name()
+        );
+        assert!(
+            text + rodata < 64 * 1024,
+            "{}: flash {} B over 64 KiB",
+            cpu.name(),
+            text + rodata
+        );
+        assert!(
+            stack_run < 16 * 1024,
+            "{}: run stack {stack_run} B over 16 KiB",
+            cpu.name()
+        );
     }
 }
 
@@ -215,10 +253,23 @@ fn core_with_defmt_builds_for_the_target() {
     }
     let out = run_with_timeout(
         cargo(&root())
-            .args(["build", "--release", "-p", "halfcar-core", "--features", "defmt"])
+            .args([
+                "build",
+                "--release",
+                "-p",
+                "halfcar-core",
+                "--features",
+                "defmt",
+            ])
             .args(["--target", TARGET])
-            .env("CARGO_TARGET_DIR", root().join("firmware/target/core-defmt")),
+            .env(
+                "CARGO_TARGET_DIR",
+                root().join("firmware/target/core-defmt"),
+            ),
         Duration::from_secs(900),
     );
-    check("halfcar-core --features defmt for thumbv7em-none-eabihf", &out);
+    check(
+        "halfcar-core --features defmt for thumbv7em-none-eabihf",
+        &out,
+    );
 }

@@ -40,8 +40,8 @@ pub fn equilibrium() -> Result<(Model, State), Failure> {
 #[inline(never)]
 pub fn standing_start(model: Model, start: State, steps: u32) -> Result<State, Failure> {
     let input = Input::rear_torque(REAR_TORQUE);
-    let mut sim = Simulator::new(model, StepConfig::default(), start, input)
-        .map_err(|_| Failure::Start)?;
+    let mut sim =
+        Simulator::new(model, StepConfig::default(), start, input).map_err(|_| Failure::Start)?;
     // Through `dyn Plant`, as a HIL loop holds it (and so that the step is
     // one function with its own frame).
     let plant: &mut dyn Plant = &mut sim;

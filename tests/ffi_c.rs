@@ -1,0 +1,140 @@
+//! A C program (tests/c/ffi_standing_start.c) linked against the static
+//! library and the header checks the error paths of the C ABI and runs the
+//! standing start; its state and outputs must equal the Rust run's bits.
+
+mod external;
+
+use external::{check, missing, root, run_with_timeout, runs};
+use halfcar_core::{equilibrium, Input, Model, Outputs, Params, Plant, Simulator, StepConfig};
+use std::collections::HashMap;
+use std::path::PathBuf;
+use std::process::Command;
+use std::time::Duration;
+
+const STEPS: u32 = 1000;
+
+/// Compile and link the C program against libhalfcar_ffi.a (built by cargo
+/// as a dependency of this test, beside the test executable).
+fn c_program() -> Option<PathBuf> {
+    if !runs("cc", &["--version"]) {
+        missing("no C compiler `cc` (Debian gcc)");
+        return None;
+    }
+    let deps = std::env::current_exe()
+        .expect("test executable")
+        .parent()
+        .expect("deps dir")
+        .to_path_buf();
+    let lib = deps.join("libhalfcar_ffi.a");
+    assert!(lib.exists(), "{} not built", lib.display());
+    let exe = halfcar_suite::temp_dir("ffi-c").join("ffi_standing_start");
+    let out = run_with_timeout(
+        Command::new("cc")
+            .args([
+                "-std=c11",
+                "-Wall",
+                "-Wextra",
+                "-Werror",
+                "-pedantic",
+                "-O1",
+            ])
+            .arg("-I")
+            .arg(root().join("ffi/include"))
+            .arg(root().join("tests/c/ffi_standing_start.c"))
+            .arg(&lib)
+            .args(["-lpthread", "-ldl", "-lm", "-o"])
+            .arg(&exe),
+        Duration::from_secs(120),
+    );
+    check("compiling tests/c/ffi_standing_start.c", &out);
+    Some(exe)
+}
+
+fn run_c(exe: &PathBuf, args: &[&str]) -> HashMap<String, u64> {
+    let out = run_with_timeout(Command::new(exe).args(args), Duration::from_secs(60));
+    check("ffi_standing_start", &out);
+    let text = String::from_utf8_lossy(&out.stdout);
+    text.lines()
+        .filter_map(|l| l.split_once(' '))
+        .filter(|(k, _)| *k != "failures")
+        .map(|(k, v)| (k.to_string(), u64::from_str_radix(v, 16).expect("hex bits")))
+        .collect()
+}
+
+fn rust_run(params: Params) -> (halfcar_core::State, [f64; halfcar_core::N_CHANNELS], f64) {
+    let model = Model::new(params).expect("model");
+    let eq = model
+        .equilibrium(&equilibrium::initial_position(), &Default::default())
+        .expect("equilibrium");
+    let mut sim = Simulator::new(model, StepConfig::default(), eq.state, Input::default()).unwrap();
+    for _ in 0..STEPS {
+        sim.step(&Input::rear_torque(300.0)).unwrap();
+    }
+    (*sim.state(), sim.outputs().values(sim.state()), sim.time())
+}
+
+fn compare(c: &HashMap<String, u64>, params: Params) {
+    let (state, outputs, time) = rust_run(params);
+    let mut expected: Vec<(String, f64)> = vec![("time".into(), time)];
+    expected.extend(
+        state
+            .q
+            .iter()
+            .enumerate()
+            .map(|(i, v)| (format!("q{i}"), *v)),
+    );
+    expected.extend(
+        state
+            .qd
+            .iter()
+            .enumerate()
+            .map(|(i, v)| (format!("qd{i}"), *v)),
+    );
+    expected.extend(
+        state
+            .s
+            .iter()
+            .enumerate()
+            .map(|(i, v)| (format!("s{i}"), *v)),
+    );
+    expected.extend(
+        Outputs::CHANNELS
+            .iter()
+            .zip(outputs)
+            .map(|(ch, v)| (format!("out.{}", ch.name), v)),
+    );
+    for (key, v) in expected {
+        let got = c
+            .get(&key)
+            .unwrap_or_else(|| panic!("C program printed no {key}"));
+        assert_eq!(
+            *got,
+            v.to_bits(),
+            "{key}: C {} vs Rust {v}",
+            f64::from_bits(*got)
+        );
+    }
+    assert!(
+        state.qd[1] > 1.0,
+        "the car drove off: speed {}",
+        state.qd[1]
+    );
+}
+
+#[test]
+fn c_program_matches_rust_bit_for_bit() {
+    let Some(exe) = c_program() else { return };
+    let steps = STEPS.to_string();
+    let c = run_c(&exe, &[&steps]);
+    compare(&c, Params::default());
+
+    // Named overrides reach the model: lower friction and wings on.
+    let c = run_c(&exe, &[&steps, "mu", "1.1", "wings", "1"]);
+    let params = Params {
+        mu: 1.1,
+        wings: true,
+        ..Params::default()
+    };
+    compare(&c, params);
+    let _ = std::fs::remove_dir_all(exe.parent().expect("temp dir"));
+}
