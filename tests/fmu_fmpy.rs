@@ -1,0 +1,224 @@
+//! The FMU (fmu/) checked by an independent importer: FMPy (PyPI, 0.3.32)
+//! validates `halfcar.fmu` with no findings and its co-simulation of the
+//! standing start equals the native Rust run at every communication point.
+//! Also: the shared library exports every FMI 2.0 function.
+
+mod external;
+
+use external::{check, missing, run_with_timeout};
+use halfcar_core::{equilibrium, Input, Model, Params, Plant, Simulator, StepConfig};
+use std::path::PathBuf;
+use std::process::Command;
+use std::time::Duration;
+
+/// The cdylib that cargo built as a dependency of this test.
+fn library() -> PathBuf {
+    let deps = std::env::current_exe()
+        .expect("test executable")
+        .parent()
+        .expect("deps dir")
+        .to_path_buf();
+    let lib = deps.join("libhalfcar_fmu.so");
+    assert!(lib.exists(), "{} not built", lib.display());
+    lib
+}
+
+/// The functions of the FMI 2.0 standard (fmi2Functions.h): common,
+/// co-simulation and model exchange.
+const FMI2_FUNCTIONS: [&str; 44] = [
+    "fmi2GetTypesPlatform",
+    "fmi2GetVersion",
+    "fmi2SetDebugLogging",
+    "fmi2Instantiate",
+    "fmi2FreeInstance",
+    "fmi2SetupExperiment",
+    "fmi2EnterInitializationMode",
+    "fmi2ExitInitializationMode",
+    "fmi2Terminate",
+    "fmi2Reset",
+    "fmi2GetReal",
+    "fmi2GetInteger",
+    "fmi2GetBoolean",
+    "fmi2GetString",
+    "fmi2SetReal",
+    "fmi2SetInteger",
+    "fmi2SetBoolean",
+    "fmi2SetString",
+    "fmi2GetFMUstate",
+    "fmi2SetFMUstate",
+    "fmi2FreeFMUstate",
+    "fmi2SerializedFMUstateSize",
+    "fmi2SerializeFMUstate",
+    "fmi2DeSerializeFMUstate",
+    "fmi2GetDirectionalDerivative",
+    "fmi2EnterEventMode",
+    "fmi2NewDiscreteStates",
+    "fmi2EnterContinuousTimeMode",
+    "fmi2CompletedIntegratorStep",
+    "fmi2SetTime",
+    "fmi2SetContinuousStates",
+    "fmi2GetDerivatives",
+    "fmi2GetEventIndicators",
+    "fmi2GetContinuousStates",
+    "fmi2GetNominalsOfContinuousStates",
+    "fmi2SetRealInputDerivatives",
+    "fmi2GetRealOutputDerivatives",
+    "fmi2DoStep",
+    "fmi2CancelStep",
+    "fmi2GetStatus",
+    "fmi2GetRealStatus",
+    "fmi2GetIntegerStatus",
+    "fmi2GetBooleanStatus",
+    "fmi2GetStringStatus",
+];
+
+#[test]
+fn shared_library_exports_every_fmi2_function() {
+    use object::{Object, ObjectSymbol};
+    let data = std::fs::read(library()).expect("read library");
+    let file = object::File::parse(&*data).expect("parse library");
+    let exported: Vec<String> = file
+        .dynamic_symbols()
+        .filter(|s| s.is_definition())
+        .filter_map(|s| s.name().ok().map(str::to_string))
+        .collect();
+    for f in FMI2_FUNCTIONS {
+        assert!(exported.iter().any(|e| e == f), "{f} is not exported");
+    }
+}
+
+#[test]
+fn model_description_names_the_guid_and_the_interface() {
+    let xml = halfcar_fmu::model_description();
+    let guid = halfcar_fmu::guid();
+    assert_eq!(guid.len(), 38, "{{8-4-4-4-12}}: {guid}");
+    assert!(xml.contains(&format!(r#"guid="{guid}""#)));
+    for name in [
+        "T_F",
+        "T_R",
+        "eta_F",
+        "eta_R",
+        "speed",
+        "normal_force_R",
+        "q.x_f",
+        "dt",
+    ] {
+        assert!(
+            xml.contains(&format!(r#"name="{name}""#)),
+            "no variable {name}"
+        );
+    }
+}
+
+const SCRIPT: &str = r#"
+import json, struct, sys
+from fmpy import simulate_fmu
+from fmpy.validation import validate_fmu
+fmu, outputs, stop = sys.argv[1], sys.argv[2].split(","), float(sys.argv[3])
+problems = validate_fmu(fmu)
+result = simulate_fmu(fmu, fmi_type="CoSimulation", stop_time=stop, output_interval=1e-3,
+                      start_values={"T_R": 300.0}, output=outputs)
+# Exact bit patterns (a JSON float parser need not round-trip).
+bits = lambda v: struct.unpack("<Q", struct.pack("<d", float(v)))[0]
+rows = [[bits(v) for v in row] for row in result]
+json.dump({"problems": [str(p) for p in problems], "columns": list(result.dtype.names),
+           "rows": rows}, sys.stdout)
+"#;
+
+#[test]
+fn fmpy_validates_and_simulates_the_standing_start_like_the_native_run() {
+    let python_ok = Command::new("python3")
+        .args(["-c", "import fmpy"])
+        .output()
+        .map(|o| o.status.success())
+        .unwrap_or(false);
+    if !python_ok {
+        missing("python3 with fmpy (pip install fmpy==0.3.32)");
+        return;
+    }
+    let dir = halfcar_suite::temp_dir("fmu");
+    let fmu = dir.join("halfcar.fmu");
+    halfcar_fmu::package(&library(), &fmu).expect("package the FMU");
+
+    let names = [
+        "speed",
+        "accel_x",
+        "normal_force_F",
+        "long_force_R",
+        "sliding_R",
+        "q.x_f",
+        "q.theta_f",
+        "qd.theta_wR",
+        "s.R",
+    ];
+    let steps = 500;
+    let out = run_with_timeout(
+        Command::new("python3")
+            .args(["-c", SCRIPT])
+            .arg(&fmu)
+            .arg(names.join(","))
+            .arg(format!("{}", steps as f64 * 1e-3)),
+        Duration::from_secs(120),
+    );
+    check("fmpy", &out);
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).expect("fmpy JSON");
+    assert_eq!(
+        json["problems"],
+        serde_json::json!([]),
+        "validate_fmu found problems"
+    );
+    let rows = json["rows"].as_array().expect("rows");
+    assert_eq!(rows.len(), steps + 1, "one row per communication point");
+
+    // The native run: same model, equilibrium start, input in effect at t0.
+    let model = Model::new(Params::default()).unwrap();
+    let eq = model
+        .equilibrium(&equilibrium::initial_position(), &Default::default())
+        .unwrap();
+    let input = Input::rear_torque(300.0);
+    let mut sim = Simulator::new(model, StepConfig::default(), eq.state, input).unwrap();
+    let column = |name: &str, sim: &Simulator| -> f64 {
+        let s = sim.state();
+        let channel = halfcar_core::Outputs::CHANNELS
+            .iter()
+            .position(|c| c.name == name);
+        match (channel, name) {
+            (Some(i), _) => sim.outputs().values(s)[i],
+            (None, "q.x_f") => s.q[1],
+            (None, "q.theta_f") => s.q[0],
+            (None, "qd.theta_wR") => s.qd[4],
+            (None, "s.R") => s.s[1],
+            _ => panic!("unknown column {name}"),
+        }
+    };
+    let columns = json["columns"].as_array().expect("columns");
+    assert_eq!(columns[0], "time");
+    let index_of = |name: &str| {
+        columns
+            .iter()
+            .position(|c| c == name)
+            .unwrap_or_else(|| panic!("fmpy returned no column {name}"))
+    };
+    for (k, row) in rows.iter().enumerate() {
+        if k > 0 {
+            sim.step(&input).unwrap();
+        }
+        let row = row.as_array().expect("row");
+        let value = |j: usize| f64::from_bits(row[j].as_u64().expect("u64 bits"));
+        let time = value(0);
+        assert!(
+            (time - k as f64 * 1e-3).abs() < 1e-12,
+            "row {k} at t = {time}"
+        );
+        for name in names {
+            let fmpy = value(index_of(name));
+            let native = column(name, &sim);
+            assert!(
+                fmpy.to_bits() == native.to_bits(),
+                "{name} at step {k}: FMU {fmpy:e} vs native {native:e}"
+            );
+        }
+    }
+    assert!(column("speed", &sim) > 1.0, "the car drove off");
+    let _ = std::fs::remove_dir_all(dir);
+}
