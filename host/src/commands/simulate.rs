@@ -39,6 +39,12 @@ pub struct Args {
     /// Print a JSON summary instead of text.
     #[arg(long)]
     pub json: bool,
+    /// Do not draw the pictures (time series PNG/SVG, car at start and end).
+    #[arg(long)]
+    pub no_plots: bool,
+    /// Run the model linearized at the static equilibrium instead (exact ZOH steps).
+    #[arg(long)]
+    pub linear: bool,
 }
 
 /// What a run produced.
@@ -140,17 +146,40 @@ pub fn run(args: Args) -> Result<ExitCode> {
     let model = Model::new(params).map_err(|e| anyhow::anyhow!("invalid parameters: {e}"))?;
     let initial = scenario.initial_state(&model)?;
     let input0 = scenario.input(&model, 0.0, &initial);
-    let mut plant = build_plant(PlantKind::Nonlinear, &model, &scenario, initial, input0)?;
+    let kind = if args.linear { PlantKind::Linear } else { PlantKind::Nonlinear };
+    let mut plant = build_plant(kind, &model, &scenario, initial, input0)?;
     let result = run_plant(plant.as_mut(), &model, &scenario, args.record_every)?;
     ensure_dir(&args.out)?;
     let csv = args.out.join("simulate.csv");
     result.trace.write_csv(&csv)?;
+    let plot_start = Instant::now();
+    let pictures = if args.no_plots {
+        Vec::new()
+    } else {
+        let road = |x: f64| scenario.road.height_and_slope(x).0;
+        let note = if scenario.wings {
+            "wings on"
+        } else {
+            "wings off"
+        };
+        crate::plots::run_pictures(
+            &model,
+            &result.trace,
+            &initial.q,
+            &plant.state().q,
+            &road,
+            &args.out,
+            note,
+        )?
+    };
+    let plot_time = plot_start.elapsed().as_secs_f64();
     let t_r = scenario.drive.torque(scenario.duration)[1];
     let terminal = terminal_speed(&model, t_r);
     let summary = json!({
         "scenario": scenario.name,
         "wings": scenario.wings,
         "integrator": scenario.step.integrator.name(),
+        "plant": if args.linear { "linear" } else { "nonlinear" },
         "dt_s": scenario.step.dt,
         "duration_s": scenario.duration,
         "steps": result.steps,
@@ -161,6 +190,8 @@ pub fn run(args: Args) -> Result<ExitCode> {
         "wall_time_s": result.wall_time,
         "real_time_factor": scenario.duration / result.wall_time.max(1e-12),
         "csv": csv,
+        "pictures": pictures,
+        "plot_time_s": plot_time,
     });
     if args.json {
         print_json(&summary)?;
@@ -172,7 +203,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
         );
         println!(
             "integrator      {} at dt = {} s, {} steps",
-            scenario.step.integrator.name(),
+            if args.linear { "linear model, exact zero-order hold" } else { scenario.step.integrator.name() },
             scenario.step.dt,
             result.steps
         );
@@ -195,6 +226,13 @@ pub fn run(args: Args) -> Result<ExitCode> {
             scenario.duration / result.wall_time.max(1e-12)
         );
         println!("time series     {}", csv.display());
+        if !pictures.is_empty() {
+            println!(
+                "pictures        {} files in {} ({plot_time:.2} s)",
+                pictures.len(),
+                args.out.display()
+            );
+        }
     }
     Ok(ExitCode::SUCCESS)
 }
