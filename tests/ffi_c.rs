@@ -1,11 +1,14 @@
 //! A C program (tests/c/ffi_standing_start.c) linked against the static
 //! library and the header checks the error paths of the C ABI and runs the
-//! standing start; its state and outputs must equal the Rust run's bits.
+//! standing start with the nonlinear and the linear plant; its state and
+//! outputs must equal the Rust run's bits.
 
 mod external;
 
 use external::{check, missing, root, run_with_timeout, runs};
-use halfcar_core::{equilibrium, Input, Model, Outputs, Params, Plant, Simulator, StepConfig};
+use halfcar_core::{
+    equilibrium, Input, LinearPlant, Model, Outputs, Params, Plant, Simulator, StepConfig,
+};
 use std::collections::HashMap;
 use std::path::PathBuf;
 use std::process::Command;
@@ -61,20 +64,33 @@ fn run_c(exe: &PathBuf, args: &[&str]) -> HashMap<String, u64> {
         .collect()
 }
 
-fn rust_run(params: Params) -> (halfcar_core::State, [f64; halfcar_core::N_CHANNELS], f64) {
+fn rust_run(
+    params: Params,
+    linear: bool,
+) -> (halfcar_core::State, [f64; halfcar_core::N_CHANNELS], f64) {
     let model = Model::new(params).expect("model");
     let eq = model
         .equilibrium(&equilibrium::initial_position(), &Default::default())
         .expect("equilibrium");
-    let mut sim = Simulator::new(model, StepConfig::default(), eq.state, Input::default()).unwrap();
+    let config = StepConfig::default();
+    let mut plant: Box<dyn Plant> = if linear {
+        let lin = model.linearize(&eq.state).expect("linearize");
+        Box::new(LinearPlant::new(&lin, config, eq.state, Input::default()).unwrap())
+    } else {
+        Box::new(Simulator::new(model, config, eq.state, Input::default()).unwrap())
+    };
     for _ in 0..STEPS {
-        sim.step(&Input::rear_torque(300.0)).unwrap();
+        plant.step(&Input::rear_torque(300.0)).unwrap();
     }
-    (*sim.state(), sim.outputs().values(sim.state()), sim.time())
+    (
+        *plant.state(),
+        plant.outputs().values(plant.state()),
+        plant.time(),
+    )
 }
 
-fn compare(c: &HashMap<String, u64>, params: Params) {
-    let (state, outputs, time) = rust_run(params);
+fn compare(c: &HashMap<String, u64>, params: Params, linear: bool) {
+    let (state, outputs, time) = rust_run(params, linear);
     let mut expected: Vec<(String, f64)> = vec![("time".into(), time)];
     expected.extend(
         state
@@ -125,16 +141,19 @@ fn compare(c: &HashMap<String, u64>, params: Params) {
 fn c_program_matches_rust_bit_for_bit() {
     let Some(exe) = c_program() else { return };
     let steps = STEPS.to_string();
-    let c = run_c(&exe, &[&steps]);
-    compare(&c, Params::default());
+    let c = run_c(&exe, &["nonlinear", &steps]);
+    compare(&c, Params::default(), false);
+    let linear = run_c(&exe, &["linear", &steps]);
+    compare(&linear, Params::default(), true);
+    assert_ne!(linear, c, "the linear and the nonlinear plant ran the same");
 
     // Named overrides reach the model: lower friction and wings on.
-    let c = run_c(&exe, &[&steps, "mu", "1.1", "wings", "1"]);
+    let c = run_c(&exe, &["nonlinear", &steps, "mu", "1.1", "wings", "1"]);
     let params = Params {
         mu: 1.1,
         wings: true,
         ..Params::default()
     };
-    compare(&c, params);
+    compare(&c, params, false);
     let _ = std::fs::remove_dir_all(exe.parent().expect("temp dir"));
 }

@@ -52,8 +52,8 @@ typedef struct {
 // The nonlinear model, advanced by RK4.
 #define HALFCAR_PLANT_NONLINEAR 0
 
-// The model linearized at the static equilibrium (not in this build yet:
-// `halfcar_create` answers `HALFCAR_UNSUPPORTED`).
+// The model linearized at the static equilibrium, advanced by exact
+// zero-order-hold steps. It always starts at the equilibrium.
 #define HALFCAR_PLANT_LINEAR 1
 
 // Success.
@@ -91,11 +91,13 @@ typedef struct {
 extern "C" {
 #endif // __cplusplus
 
-// Create a simulation of `kind` with step `dt` [s] (RK4, one substep),
+// Create a simulation of `kind` with step `dt` [s] (nonlinear: RK4, one
+// substep; linear: exact zero-order hold at the static equilibrium),
 // from the default parameters of MODEL.md with `count` overrides
 // `names[i] = values[i]` (names as in `halfcar_param_name`; `"wings"` = 0
 // or 1 switches the wings). It starts at rest at MODEL.md "initial
-// position 1" at time 0: call `halfcar_equilibrium` to settle it first.
+// position 1" at time 0 (the nonlinear plant: call `halfcar_equilibrium`
+// to settle it first) or at the static equilibrium (the linear plant).
 // On success `*out` receives the handle (free it with `halfcar_destroy`).
 //
 // # Safety
@@ -123,7 +125,8 @@ void halfcar_destroy(HalfcarSim *sim);
 // `sim` must be null or a live handle.
 HalfcarStatus halfcar_equilibrium(HalfcarSim *sim);
 
-// Restart at `state` at `time` [s] with zero input.
+// Restart at `state` at `time` [s] with zero input (the linear plant: at
+// time 0 only, with the equilibrium's anchors `s`).
 //
 // # Safety
 // `sim` null or live; `state` null or valid for a read.

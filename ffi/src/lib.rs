@@ -24,8 +24,8 @@ mod status;
 pub use status::*;
 
 use halfcar_core::{
-    equilibrium, Input, InputErrorKind, Model, Outputs, Params, Plant, Simulator, State,
-    StepConfig, StepError, NQ, NS, N_CHANNELS,
+    equilibrium, Input, InputErrorKind, LinearPlant, Linearization, Model, Outputs, Params, Plant,
+    Simulator, State, StepConfig, StepError, NQ, NS, N_CHANNELS,
 };
 use status::{copy_out, guard, Error};
 use std::ffi::{c_char, CStr};
@@ -34,8 +34,8 @@ use std::ffi::{c_char, CStr};
 pub type HalfcarPlantKind = u32;
 /// The nonlinear model, advanced by RK4.
 pub const HALFCAR_PLANT_NONLINEAR: HalfcarPlantKind = 0;
-/// The model linearized at the static equilibrium (not in this build yet:
-/// `halfcar_create` answers `HALFCAR_UNSUPPORTED`).
+/// The model linearized at the static equilibrium, advanced by exact
+/// zero-order-hold steps. It always starts at the equilibrium.
 pub const HALFCAR_PLANT_LINEAR: HalfcarPlantKind = 1;
 
 /// Number of generalized coordinates (length of `q` and `qd`).
@@ -74,7 +74,60 @@ pub struct HalfcarState {
 
 /// One simulation (opaque to C).
 pub struct HalfcarSim {
-    plant: Simulator,
+    plant: Kind,
+}
+
+/// The plant behind a handle.
+enum Kind {
+    Nonlinear(Simulator),
+    Linear {
+        plant: Box<LinearPlant>,
+        lin: Box<Linearization>,
+        model: Model,
+    },
+}
+
+impl Kind {
+    fn plant(&self) -> &dyn Plant {
+        match self {
+            Kind::Nonlinear(sim) => sim,
+            Kind::Linear { plant, .. } => plant.as_ref(),
+        }
+    }
+
+    fn plant_mut(&mut self) -> &mut dyn Plant {
+        match self {
+            Kind::Nonlinear(sim) => sim,
+            Kind::Linear { plant, .. } => plant.as_mut(),
+        }
+    }
+
+    fn model(&self) -> &Model {
+        match self {
+            Kind::Nonlinear(sim) => sim.model(),
+            Kind::Linear { model, .. } => model,
+        }
+    }
+
+    /// Restart at `state` at `time` with zero input; unchanged on error.
+    fn reset(&mut self, state: State, time: f64) -> Result<(), Error> {
+        match self {
+            Kind::Nonlinear(sim) => sim.reset(state, Input::default(), time).map_err(step_error),
+            Kind::Linear { plant, lin, .. } => {
+                if time != 0.0 {
+                    return Err(Error::new(
+                        HALFCAR_UNSUPPORTED,
+                        "the linear plant restarts at time 0 only",
+                    ));
+                }
+                let config = *plant.config();
+                let fresh =
+                    LinearPlant::new(lin, config, state, Input::default()).map_err(step_error)?;
+                **plant = fresh;
+                Ok(())
+            }
+        }
+    }
 }
 
 impl From<&HalfcarInput> for Input {
@@ -95,6 +148,14 @@ impl From<&State> for HalfcarState {
             s: s.s,
         }
     }
+}
+
+/// The static equilibrium state from MODEL.md "initial position 1".
+fn find_equilibrium(model: &Model) -> Result<State, Error> {
+    model
+        .equilibrium(&equilibrium::initial_position(), &Default::default())
+        .map(|eq| eq.state)
+        .map_err(|e| Error::new(HALFCAR_NO_EQUILIBRIUM, e.to_string()))
 }
 
 fn null(what: &str) -> Error {
@@ -180,11 +241,13 @@ unsafe fn params_from(
     Ok(params)
 }
 
-/// Create a simulation of `kind` with step `dt` [s] (RK4, one substep),
+/// Create a simulation of `kind` with step `dt` [s] (nonlinear: RK4, one
+/// substep; linear: exact zero-order hold at the static equilibrium),
 /// from the default parameters of MODEL.md with `count` overrides
 /// `names[i] = values[i]` (names as in `halfcar_param_name`; `"wings"` = 0
 /// or 1 switches the wings). It starts at rest at MODEL.md "initial
-/// position 1" at time 0: call `halfcar_equilibrium` to settle it first.
+/// position 1" at time 0 (the nonlinear plant: call `halfcar_equilibrium`
+/// to settle it first) or at the static equilibrium (the linear plant).
 /// On success `*out` receives the handle (free it with `halfcar_destroy`).
 ///
 /// # Safety
@@ -205,20 +268,11 @@ pub unsafe extern "C" fn halfcar_create(
         }
         // SAFETY: `out` is non-null and writable (caller's contract).
         unsafe { *out = std::ptr::null_mut() };
-        match kind {
-            HALFCAR_PLANT_NONLINEAR => {}
-            HALFCAR_PLANT_LINEAR => {
-                return Err(Error::new(
-                    HALFCAR_UNSUPPORTED,
-                    "the linear plant is not in this build of halfcar",
-                ))
-            }
-            other => {
-                return Err(Error::new(
-                    HALFCAR_INVALID_ARGUMENT,
-                    format!("unknown plant kind {other}"),
-                ))
-            }
+        if kind != HALFCAR_PLANT_NONLINEAR && kind != HALFCAR_PLANT_LINEAR {
+            return Err(Error::new(
+                HALFCAR_INVALID_ARGUMENT,
+                format!("unknown plant kind {kind}"),
+            ));
         }
         if !dt.is_finite() {
             return Err(Error::new(HALFCAR_NON_FINITE, "dt is not finite"));
@@ -234,8 +288,23 @@ pub unsafe extern "C" fn halfcar_create(
         let params = unsafe { params_from(names, values, count) }?;
         let model =
             Model::new(params).map_err(|e| Error::new(HALFCAR_INVALID_PARAMETER, e.to_string()))?;
-        let start = State::at_rest(&model, equilibrium::initial_position());
-        let plant = Simulator::new(model, config, start, Input::default()).map_err(step_error)?;
+        let plant = if kind == HALFCAR_PLANT_LINEAR {
+            let eq = find_equilibrium(&model)?;
+            let lin = model.linearize(&eq).map_err(|e| {
+                Error::new(HALFCAR_NO_EQUILIBRIUM, format!("cannot linearize: {e}"))
+            })?;
+            let plant = LinearPlant::new(&lin, config, eq, Input::default()).map_err(step_error)?;
+            Kind::Linear {
+                plant: Box::new(plant),
+                lin: Box::new(lin),
+                model,
+            }
+        } else {
+            let start = State::at_rest(&model, equilibrium::initial_position());
+            Kind::Nonlinear(
+                Simulator::new(model, config, start, Input::default()).map_err(step_error)?,
+            )
+        };
         let handle = Box::into_raw(Box::new(HalfcarSim { plant }));
         // SAFETY: as above.
         unsafe { *out = handle };
@@ -267,17 +336,13 @@ pub unsafe extern "C" fn halfcar_equilibrium(sim: *mut HalfcarSim) -> HalfcarSta
     guard(|| {
         // SAFETY: caller's contract.
         let sim = unsafe { sim_mut(sim) }?;
-        let model = *sim.plant.model();
-        let eq = model
-            .equilibrium(&equilibrium::initial_position(), &Default::default())
-            .map_err(|e| Error::new(HALFCAR_NO_EQUILIBRIUM, e.to_string()))?;
-        sim.plant
-            .reset(eq.state, Input::default(), 0.0)
-            .map_err(step_error)
+        let eq = find_equilibrium(sim.plant.model())?;
+        sim.plant.reset(eq, 0.0)
     })
 }
 
-/// Restart at `state` at `time` [s] with zero input.
+/// Restart at `state` at `time` [s] with zero input (the linear plant: at
+/// time 0 only, with the equilibrium's anchors `s`).
 ///
 /// # Safety
 /// `sim` null or live; `state` null or valid for a read.
@@ -300,9 +365,7 @@ pub unsafe extern "C" fn halfcar_reset(
             qd: state.qd,
             s: state.s,
         };
-        sim.plant
-            .reset(state, Input::default(), time)
-            .map_err(step_error)
+        sim.plant.reset(state, time)
     })
 }
 
@@ -321,7 +384,10 @@ pub unsafe extern "C" fn halfcar_step(
         let sim = unsafe { sim_mut(sim) }?;
         // SAFETY: caller's contract.
         let input = unsafe { input.as_ref() }.ok_or_else(|| null("input"))?;
-        sim.plant.step(&input.into()).map_err(step_error)
+        sim.plant
+            .plant_mut()
+            .step(&input.into())
+            .map_err(step_error)
     })
 }
 
@@ -339,7 +405,7 @@ pub unsafe extern "C" fn halfcar_get_state(
         let sim = unsafe { sim_ref(sim) }?;
         // SAFETY: caller's contract.
         let out = unsafe { out.as_mut() }.ok_or_else(|| null("out"))?;
-        *out = sim.plant.state().into();
+        *out = sim.plant.plant().state().into();
         Ok(())
     })
 }
@@ -367,7 +433,8 @@ pub unsafe extern "C" fn halfcar_get_outputs(
                 format!("values holds {len} doubles, {N_CHANNELS} needed"),
             ));
         }
-        let all = sim.plant.outputs().values(sim.plant.state());
+        let plant = sim.plant.plant();
+        let all = plant.outputs().values(plant.state());
         // SAFETY: `values` has room for `len` ≥ N_CHANNELS doubles.
         unsafe { std::ptr::copy_nonoverlapping(all.as_ptr(), values, N_CHANNELS) };
         Ok(())
@@ -385,7 +452,7 @@ pub unsafe extern "C" fn halfcar_time(sim: *const HalfcarSim, out: *mut f64) -> 
         let sim = unsafe { sim_ref(sim) }?;
         // SAFETY: caller's contract.
         let out = unsafe { out.as_mut() }.ok_or_else(|| null("out"))?;
-        *out = sim.plant.time();
+        *out = sim.plant.plant().time();
         Ok(())
     })
 }

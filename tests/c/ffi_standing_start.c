@@ -3,7 +3,8 @@
  * Prints the final state and outputs as exact bit patterns for
  * tests/ffi_c.rs to compare with the Rust run.
  *
- * usage: ffi_standing_start STEPS [NAME VALUE]...  (parameter overrides) */
+ * usage: ffi_standing_start nonlinear|linear STEPS [NAME VALUE]...
+ * (NAME VALUE: parameter overrides) */
 #include "halfcar.h"
 
 #include <inttypes.h>
@@ -98,25 +99,26 @@ static void error_paths(void) {
 }
 
 int main(int argc, char **argv) {
-    if (argc < 2 || argc % 2 != 0) {
-        fprintf(stderr, "usage: %s STEPS [NAME VALUE]...\n", argv[0]);
+    if (argc < 3 || argc % 2 != 1) {
+        fprintf(stderr, "usage: %s nonlinear|linear STEPS [NAME VALUE]...\n", argv[0]);
         return 2;
     }
-    long steps = strtol(argv[1], NULL, 10);
-    size_t count = (size_t)(argc - 2) / 2;
+    HalfcarPlantKind kind =
+        strcmp(argv[1], "linear") == 0 ? HALFCAR_PLANT_LINEAR : HALFCAR_PLANT_NONLINEAR;
+    long steps = strtol(argv[2], NULL, 10);
+    size_t count = (size_t)(argc - 3) / 2;
     const char *names[32];
     double values[32];
     if (count > 32) return 2;
     for (size_t i = 0; i < count; i++) {
-        names[i] = argv[2 + 2 * i];
-        values[i] = strtod(argv[3 + 2 * i], NULL);
+        names[i] = argv[3 + 2 * i];
+        values[i] = strtod(argv[4 + 2 * i], NULL);
     }
 
     error_paths();
 
     HalfcarSim *sim = NULL;
-    expect(halfcar_create(HALFCAR_PLANT_NONLINEAR, 1e-3, names, values, count, &sim), HALFCAR_OK,
-           "create");
+    expect(halfcar_create(kind, 1e-3, names, values, count, &sim), HALFCAR_OK, "create");
     if (sim == NULL) return 1;
     expect(halfcar_equilibrium(sim), HALFCAR_OK, "equilibrium");
     HalfcarInput input = {{0.0, 300.0}, {0.0, 0.0}, {0.0, 0.0}};
