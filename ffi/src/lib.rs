@@ -78,6 +78,7 @@ pub struct HalfcarSim {
 }
 
 /// The plant behind a handle.
+#[allow(clippy::large_enum_variant)] // one per handle, on the heap already
 enum Kind {
     Nonlinear(Simulator),
     Linear {

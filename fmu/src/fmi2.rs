@@ -5,7 +5,15 @@
 //!
 //! Every entry point checks its pointers, catches panics (never unwinds
 //! into the importer) and reports errors through the importer's logger.
+//!
+//! # Safety (every `unsafe` entry point)
+//! The component is null or one that `fmi2Instantiate` returned and that is
+//! not yet freed nor used from two threads at once; array arguments are
+//! null or valid for the counts given, strings NUL-terminated (the FMI 2.0
+//! contract of the importer).
 #![allow(non_snake_case, non_camel_case_types)]
+// The shared contract above is the `# Safety` section of every entry point.
+#![allow(clippy::missing_safety_doc)]
 
 use crate::description::guid;
 use crate::instance::{Failure, Instance};

@@ -42,10 +42,10 @@ pub fn real(vr: u32) -> Option<Real> {
             (i(PARAM_VR) < Params::FIELDS.len()).then(|| Real::Param(i(PARAM_VR)))
         }
         DT_VR => Some(Real::Dt),
-        v if v >= STATE_VR && v < DT_VR => {
+        v if (STATE_VR..DT_VR).contains(&v) => {
             (i(STATE_VR) < 2 * NQ + NS).then(|| Real::State(i(STATE_VR)))
         }
-        v if v >= CHANNEL_VR && v < STATE_VR => (i(CHANNEL_VR) < N_CHANNELS
+        v if (CHANNEL_VR..STATE_VR).contains(&v) => (i(CHANNEL_VR) < N_CHANNELS
             && channel_exported(i(CHANNEL_VR)))
         .then(|| Real::Channel(i(CHANNEL_VR))),
         v if v < CHANNEL_VR => (i(INPUT_VR) < NU).then(|| Real::Input(i(INPUT_VR))),
