@@ -90,7 +90,10 @@ fn advance(state: &State, h: f64, rate: &Rate) -> State {
     out
 }
 
-#[inline(always)]
+// Inlined into each stage for speed; with `compact`, one out-of-line copy
+// (the RK4 step's code shrinks by ~27 KB on a Cortex-M4F).
+#[cfg_attr(not(feature = "compact"), inline(always))]
+#[cfg_attr(feature = "compact", inline(never))]
 fn rate(model: &Model, state: &State, input: &Input) -> Result<Rate, DynamicsError> {
     let (qdd, sdot) = model.derivatives(state, input)?;
     Ok(Rate {
@@ -170,6 +173,9 @@ fn rate_vector(r: &Rate) -> SVector<f64, NZ> {
     })
 }
 
+// Out of line: its 24×24 matrices (~14 KB) would otherwise sit in the frame
+// of every step, whichever method it uses.
+#[inline(never)]
 fn linearly_implicit(
     model: &Model,
     state: &State,
