@@ -1,15 +1,18 @@
 //! Timing of the linear model: one `LinearPlant` step (goal < 100 ns
 //! median), linearization, ZOH discretization, a full modal analysis and one
-//! FRF point. Run: `cargo bench --bench linear`.
+//! FRF point. Run: `cargo bench --bench linear` (`HALFCAR_PARAMS=FILE`
+//! selects another car, as for the other benchmarks).
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use halfcar_core::frf::{self, Excitation};
 use halfcar_core::linear::zero_order_hold;
-use halfcar_core::{equilibrium, modal, Input, LinearPlant, Model, Params, Plant, StepConfig};
+use halfcar_core::{equilibrium, modal, Input, LinearPlant, Plant, StepConfig};
 use std::hint::black_box;
 
 fn benches(c: &mut Criterion) {
-    let model = Model::new(Params::default()).unwrap();
+    let model = halfcar_host::commands::common::ModelArgs::from_env()
+        .model()
+        .expect("parameter file");
     let eq = model
         .equilibrium(&equilibrium::initial_position(), &Default::default())
         .unwrap();
@@ -17,7 +20,11 @@ fn benches(c: &mut Criterion) {
     let config = StepConfig::default();
 
     let mut plant = LinearPlant::new(&lin, config, eq.state, Input::default()).unwrap();
-    let input = Input { torque: [0.0, 1.0], road_height: [1e-4, 0.0], road_rate: [0.0; 2] };
+    let input = Input {
+        torque: [0.0, 1.0],
+        road_height: [1e-4, 0.0],
+        road_rate: [0.0; 2],
+    };
     c.bench_function("linear/step (22 states, 6 inputs, outputs + energy)", |b| {
         b.iter(|| {
             plant.step(black_box(&input)).unwrap();

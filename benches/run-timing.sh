@@ -4,6 +4,8 @@
 #
 #   benches/run-timing.sh            # 30 s per loop run
 #   DURATION=60 benches/run-timing.sh
+#   benches/run-timing.sh --scenario examples/bump.toml --params examples/stiff-rear.toml
+#                                    # extra options go to every `halfcar run`
 #
 # For each rate (1 kHz, 10 kHz): cyclictest (Debian rt-tests: the OS floor)
 # and `halfcar run`, back to back in the same invocation, both SCHED_FIFO 80
@@ -12,6 +14,7 @@
 # client CPU 0). Needs root for FIFO/mlock (degrades with warnings otherwise).
 set -euo pipefail
 cd "$(dirname "$0")/.."
+RUN_ARGS=("$@")
 DURATION=${DURATION:-30}
 LOCKSTEP_STEPS=${LOCKSTEP_STEPS:-200000}
 OUT=${OUT:-target/timing}
@@ -27,7 +30,7 @@ for rate in 1000 10000; do
     if [ "$rate" = 1000 ]; then wait_mode=event; else wait_mode=poll; fi
     echo "== halfcar run ${rate} Hz + client ($wait_mode), ${DURATION} s" >&2
     prefix="bench-$rate-$$"
-    $B run --rate "$rate" --cpu 1 --priority 80 --duration "$DURATION" --service-prefix "$prefix" \
+    $B run "${RUN_ARGS[@]}" --rate "$rate" --cpu 1 --priority 80 --duration "$DURATION" --service-prefix "$prefix" \
         --json --quiet > "$OUT/run-$rate.json" &
     model=$!
     sleep 0.5
@@ -38,7 +41,7 @@ done
 
 echo "== lock-step, ${LOCKSTEP_STEPS} steps" >&2
 prefix="bench-lockstep-$$"
-$B run --lock-step --cpu 1 --priority 80 --service-prefix "$prefix" --json --quiet > "$OUT/lockstep-server.json" &
+$B run "${RUN_ARGS[@]}" --lock-step --cpu 1 --priority 80 --service-prefix "$prefix" --json --quiet > "$OUT/lockstep-server.json" &
 server=$!
 $B client --service-prefix "$prefix" --cpu 0 --json lock-step --steps "$LOCKSTEP_STEPS" > "$OUT/lockstep.json"
 kill -TERM "$server"; wait "$server"

@@ -2,73 +2,76 @@
 //! at dt = 1 ms, and the whole 60 s standing start. Figures, not pass/fail.
 //!
 //! `cargo bench --bench step`. Besides criterion's report, prints a summary
-//! with the median ns per step and the real-time factor.
+//! with the median ns per step and the real-time factor. The car and run
+//! come from `HALFCAR_PARAMS=FILE` and `HALFCAR_SCENARIO=FILE` when set
+//! (criterion owns the command line), else the built-in standing start.
 
 use criterion::{criterion_group, Criterion, Throughput};
-use halfcar_core::{
-    equilibrium, ContactLaw, Input, Integrator, Model, Params, Plant, Simulator, State, StepConfig,
-};
+use halfcar_core::{ContactLaw, Integrator, Model, Plant, Simulator, State, StepConfig};
+use halfcar_host::commands::common::ModelArgs;
+use halfcar_host::scenario::Scenario;
 use std::hint::black_box;
 use std::time::Instant;
 
-fn setup() -> (Model, State) {
-    let model = Model::new(Params::default()).unwrap();
-    let eq = model
-        .equilibrium(&equilibrium::initial_position(), &Default::default())
-        .unwrap();
-    (model, eq.state)
+fn setup() -> (Model, State, Scenario) {
+    let (scenario, mut params) = ModelArgs::from_env()
+        .resolve()
+        .expect("parameter/scenario files");
+    params.wings = scenario.wings;
+    let model = Model::new(params).expect("valid parameters");
+    let start = scenario.initial_state(&model).expect("initial state");
+    (model, start, scenario)
 }
 
-/// A simulator 2 s into the standing start (rear tire sliding, moving).
-fn moving(integrator: Integrator) -> Simulator {
-    let (model, start) = setup();
+/// A simulator 2 s into the scenario (for the standing start: rear tire sliding, moving).
+fn moving(integrator: Integrator) -> (Simulator, Scenario) {
+    let (model, start, scenario) = setup();
     let config = StepConfig {
         integrator,
-        ..StepConfig::default()
+        ..scenario.step
     };
-    let mut sim = Simulator::new(model, config, start, Input::rear_torque(300.0)).unwrap();
-    for _ in 0..2000 {
-        sim.step(&Input::rear_torque(300.0)).unwrap();
+    let mut sim =
+        Simulator::new(model, config, start, scenario.input(&model, 0.0, &start)).unwrap();
+    while sim.time() < 2.0 {
+        let input = scenario.input(&model, sim.time(), sim.state());
+        sim.step(&input).unwrap();
     }
-    sim
+    (sim, scenario)
 }
 
 fn benches(c: &mut Criterion) {
-    let (model, _) = setup();
-    let sim = moving(Integrator::Rk4);
+    let (model, _, _) = setup();
+    let (sim, scenario) = moving(Integrator::Rk4);
     let state = *sim.state();
+    let input = scenario.input(&model, sim.time(), &state);
     let mut g = c.benchmark_group("nonlinear");
     g.throughput(Throughput::Elements(1));
     g.bench_function("evaluate", |b| {
-        b.iter(|| {
-            model.evaluate(
-                black_box(&state),
-                black_box(&Input::rear_torque(300.0)),
-                ContactLaw::Unilateral,
-            )
-        })
+        b.iter(|| model.evaluate(black_box(&state), black_box(&input), ContactLaw::Unilateral))
     });
     for integrator in Integrator::ALL {
-        let mut sim = moving(integrator);
+        let (mut sim, _) = moving(integrator);
+        let input = *sim.input();
         g.bench_function(format!("step/{}", integrator.name()), |b| {
-            b.iter(|| sim.step(black_box(&Input::rear_torque(300.0))))
+            b.iter(|| sim.step(black_box(&input)))
         });
     }
     g.finish();
-    let mut g = c.benchmark_group("standing-start");
+    let mut g = c.benchmark_group("scenario");
     g.sample_size(10);
-    g.bench_function("60 s, rk4, 1 ms", |b| {
+    g.bench_function(format!("whole run ({} s)", scenario.duration), |b| {
         b.iter(|| {
-            let (model, start) = setup();
+            let (model, start, scenario) = setup();
             let mut sim = Simulator::new(
                 model,
-                StepConfig::default(),
+                scenario.step,
                 start,
-                Input::rear_torque(300.0),
+                scenario.input(&model, 0.0, &start),
             )
             .unwrap();
-            for _ in 0..60_000 {
-                sim.step(&Input::rear_torque(300.0)).unwrap();
+            for _ in 0..scenario.steps() {
+                let input = scenario.input(&model, sim.time(), sim.state());
+                sim.step(&input).unwrap();
             }
             sim.outputs().speed
         })
@@ -78,12 +81,13 @@ fn benches(c: &mut Criterion) {
 
 /// Median over `rounds` of the mean ns per step over `steps` steps.
 fn median_ns_per_step(integrator: Integrator, steps: u32, rounds: usize) -> f64 {
-    let mut sim = moving(integrator);
+    let (mut sim, _) = moving(integrator);
+    let input = *sim.input();
     let mut samples: Vec<f64> = (0..rounds)
         .map(|_| {
             let t = Instant::now();
             for _ in 0..steps {
-                let _ = black_box(sim.step(black_box(&Input::rear_torque(300.0))));
+                let _ = black_box(sim.step(black_box(&input)));
             }
             t.elapsed().as_nanos() as f64 / steps as f64
         })
@@ -93,7 +97,8 @@ fn median_ns_per_step(integrator: Integrator, steps: u32, rounds: usize) -> f64 
 }
 
 fn summary() {
-    println!("\nsummary (median of 31 rounds; dt = 1 ms)");
+    let dt = setup().2.step.dt;
+    println!("\nsummary (median of 31 rounds; dt = {} ms)", dt * 1e3);
     println!(
         "{:<26} {:>12} {:>16}",
         "integrator", "ns/step", "real-time factor"
@@ -105,7 +110,12 @@ fn summary() {
             5000
         };
         let ns = median_ns_per_step(integrator, steps, 31);
-        println!("{:<26} {:>12.1} {:>16.0}", integrator.name(), ns, 1e6 / ns);
+        println!(
+            "{:<26} {:>12.1} {:>16.0}",
+            integrator.name(),
+            ns,
+            dt * 1e9 / ns
+        );
     }
 }
 

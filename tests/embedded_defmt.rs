@@ -12,8 +12,16 @@ use std::time::Duration;
 fn defmt_format_writes_the_exact_numbers() {
     let out = run_with_timeout(
         cargo(&root())
-            .args(["test", "--release", "--manifest-path", "firmware/defmt-check/Cargo.toml"])
-            .env("CARGO_TARGET_DIR", root().join("firmware/target/defmt-host")),
+            .args([
+                "test",
+                "--release",
+                "--manifest-path",
+                "firmware/defmt-check/Cargo.toml",
+            ])
+            .env(
+                "CARGO_TARGET_DIR",
+                root().join("firmware/target/defmt-host"),
+            ),
         Duration::from_secs(900),
     );
     check("cargo test of firmware/defmt-check", &out);

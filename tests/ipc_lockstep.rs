@@ -9,16 +9,31 @@ use std::time::Duration;
 
 #[test]
 fn lock_step_run_is_bit_identical_to_simulate() {
-    let dog = Watchdog::new("lock_step_run_is_bit_identical_to_simulate", Duration::from_secs(60));
+    let dog = Watchdog::new(
+        "lock_step_run_is_bit_identical_to_simulate",
+        Duration::from_secs(60),
+    );
     let dir = halfcar_suite::temp_dir("lockstep");
     let prefix = unique_prefix("lockstep");
     let model = Proc::halfcar(
         &dog,
         "model",
-        &["run", "--lock-step", "--service-prefix", &prefix, "--json", "--quiet", "--no-mlock"],
+        &[
+            "run",
+            "--lock-step",
+            "--service-prefix",
+            &prefix,
+            "--json",
+            "--quiet",
+            "--no-mlock",
+        ],
     );
     let out = dir.display().to_string();
-    let offline = Proc::halfcar(&dog, "simulate", &["simulate", "--duration", "0.8", "--out", &out]);
+    let offline = Proc::halfcar(
+        &dog,
+        "simulate",
+        &["simulate", "--duration", "0.8", "--out", &out],
+    );
     let (ok, _, err) = offline.finish(PATIENCE);
     assert!(ok, "simulate failed: {err}");
     let expected = std::fs::read_to_string(dir.join("simulate.csv")).unwrap();
@@ -31,8 +46,17 @@ fn lock_step_run_is_bit_identical_to_simulate() {
             &dog,
             "lock-step client",
             &[
-                "client", "--service-prefix", &prefix, "--json", "lock-step", "--steps", "400",
-                "--batch", batch, "--csv", &csv.display().to_string(),
+                "client",
+                "--service-prefix",
+                &prefix,
+                "--json",
+                "lock-step",
+                "--steps",
+                "400",
+                "--batch",
+                batch,
+                "--csv",
+                &csv.display().to_string(),
             ],
         );
         let summary = client.json(PATIENCE);
@@ -43,18 +67,28 @@ fn lock_step_run_is_bit_identical_to_simulate() {
             // Every step recorded: steps 0..=400, line for line.
             assert_eq!(lines.len(), 402);
             for (i, (a, b)) in lines.iter().zip(&rows).enumerate() {
-                assert!(a == b, "line {i} differs from simulate's (batch 1):\n{a}\n{b}");
+                assert!(
+                    a == b,
+                    "line {i} differs from simulate's (batch 1):\n{a}\n{b}"
+                );
             }
         } else {
             // Every 7th step recorded (the flat-road standing start has a
             // constant input, so holding it over a batch changes nothing):
             // each recorded row equals simulate's row of the same step.
             // The second client continues at step 400, where the first left off.
-            let step_col = rows[0].split(',').position(|h| h.starts_with("step ")).unwrap();
+            let step_col = rows[0]
+                .split(',')
+                .position(|h| h.starts_with("step "))
+                .unwrap();
             let mut checked = 0;
             for line in lines.iter().skip(1) {
                 let step: usize = line.split(',').nth(step_col).unwrap().parse().unwrap();
-                assert_eq!(*line, rows[1 + step], "row of step {step} differs (batch 7)");
+                assert_eq!(
+                    *line,
+                    rows[1 + step],
+                    "row of step {step} differs (batch 7)"
+                );
                 checked += 1;
             }
             assert_eq!(checked, 1 + 400usize.div_ceil(7));

@@ -26,9 +26,31 @@ fn python_client_reads_state_and_drives_the_car() {
     }
     let dog = Watchdog::new("python_client", Duration::from_secs(60));
     let prefix = unique_prefix("python");
-    let model = Proc::halfcar(&dog, "model", &["run", "--service-prefix", &prefix, "--json", "--quiet", "--no-mlock"]);
+    let model = Proc::halfcar(
+        &dog,
+        "model",
+        &[
+            "run",
+            "--service-prefix",
+            &prefix,
+            "--json",
+            "--quiet",
+            "--no-mlock",
+        ],
+    );
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/python/halfcar_client.py");
-    let args: Vec<String> = [script.display().to_string(), "--prefix".into(), prefix.clone(), "--count".into(), "400".into(), "--torque".into(), "150".into(), "--timeout".into(), "20".into()].into();
+    let args: Vec<String> = [
+        script.display().to_string(),
+        "--prefix".into(),
+        prefix.clone(),
+        "--count".into(),
+        "400".into(),
+        "--torque".into(),
+        "150".into(),
+        "--timeout".into(),
+        "20".into(),
+    ]
+    .into();
     let py = Proc::spawn(&dog, "python client", Path::new("python3"), &args);
     let out = py.json(Duration::from_secs(30));
     assert_eq!(out["received"], 400, "{out}");
@@ -36,9 +58,17 @@ fn python_client_reads_state_and_drives_the_car() {
     assert!(last["seq"].as_u64() > first["seq"].as_u64());
     assert!(last["time"].as_f64() > first["time"].as_f64());
     // Tire loads carry the car's weight (142 kg · g ≈ 1393 N at rest; wide band for pitch and bounce).
-    let load: f64 = last["normal_force"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).sum();
+    let load: f64 = last["normal_force"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .sum();
     assert!((1000.0..2500.0).contains(&load), "tire loads {load} N");
-    assert_eq!(out["client_input_seen"], true, "the model used the Python client's torque: {out}");
+    assert_eq!(
+        out["client_input_seen"], true,
+        "the model used the Python client's torque: {out}"
+    );
     model.signal(15);
     let report = model.json(PATIENCE);
     assert!(report["inputs_accepted"].as_u64().unwrap() > 0);

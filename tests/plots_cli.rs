@@ -115,14 +115,32 @@ fn equilibrium_draws_its_pose_when_given_a_folder() {
 fn modes_and_frf_draw_every_mode_and_a_bode_plot_per_output() {
     let dir = temp_dir("plots-modes");
     let out = halfcar_bin_output(&["modes", "--out", dir.to_str().unwrap()]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     for k in 0..11 {
         let (w, h) = png_size(&dir.join(format!("mode_{k:02}.png")));
         assert!(w >= 800 && h >= 400, "mode {k}: {w}x{h}");
     }
     let dir = temp_dir("plots-frf");
-    let out = halfcar_bin_output(&["frf", "--input", "torque-rear", "--output", "pitch,normal_force_R", "--points", "40", "--out", dir.to_str().unwrap()]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = halfcar_bin_output(&[
+        "frf",
+        "--input",
+        "torque-rear",
+        "--output",
+        "pitch,normal_force_R",
+        "--points",
+        "40",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     for name in ["pitch", "normal_force_R"] {
         let (w, h) = png_size(&dir.join(format!("bode_torque-rear_{name}.png")));
         assert!(w >= 800 && h >= 600, "{name}: {w}x{h}");
@@ -130,5 +148,8 @@ fn modes_and_frf_draw_every_mode_and_a_bode_plot_per_output() {
 }
 
 fn halfcar_bin_output(args: &[&str]) -> std::process::Output {
-    std::process::Command::new(halfcar_suite::halfcar_bin()).args(args).output().expect("run halfcar")
+    std::process::Command::new(halfcar_suite::halfcar_bin())
+        .args(args)
+        .output()
+        .expect("run halfcar")
 }

@@ -35,8 +35,16 @@ fn loop_body_allocates_only_iceoryx2_loan_blocks() {
     let (ports, _) = ModelPorts::open(&names).unwrap();
 
     let client = services::node("noalloc-client").unwrap();
-    let inputs = services::input_service(&client, &names).unwrap().publisher_builder().create().unwrap();
-    let states = services::state_service(&client, &names).unwrap().subscriber_builder().create().unwrap();
+    let inputs = services::input_service(&client, &names)
+        .unwrap()
+        .publisher_builder()
+        .create()
+        .unwrap();
+    let states = services::state_service(&client, &names)
+        .unwrap()
+        .subscriber_builder()
+        .create()
+        .unwrap();
 
     let mut queue: heapless::spsc::Queue<StateSample, 64> = heapless::spsc::Queue::new();
     let (producer, mut consumer) = queue.split();
@@ -48,7 +56,11 @@ fn loop_body_allocates_only_iceoryx2_loan_blocks() {
     let mut seq = 0;
     let mut send = |torque: f64| {
         seq += 1;
-        let s = InputSample { seq, torque: [0.0, torque], ..Default::default() };
+        let s = InputSample {
+            seq,
+            torque: [0.0, torque],
+            ..Default::default()
+        };
         inputs.send_copy(s).unwrap();
     };
     let mut drain = || {
@@ -72,20 +84,50 @@ fn loop_body_allocates_only_iceoryx2_loan_blocks() {
             cycle.period(now_ns());
         }
     });
-    assert_eq!(cycle.sample().step - before, 800, "4 steps per period were taken");
-    assert!(cycle.sample().inputs_rejected > 20, "bad inputs went through the gate");
-    assert_eq!(cycle.sample().input[1], 150.0, "the latest valid input is in use");
+    assert_eq!(
+        cycle.sample().step - before,
+        800,
+        "4 steps per period were taken"
+    );
+    assert!(
+        cycle.sample().inputs_rejected > 20,
+        "bad inputs went through the gate"
+    );
+    assert_eq!(
+        cycle.sample().input[1],
+        150.0,
+        "the latest valid input is in use"
+    );
     // 800 state samples were published in the window: one loan block each.
-    assert_eq!(info.count_total, 800, "allocations beyond one per published sample: {info:?}");
+    assert_eq!(
+        info.count_total, 800,
+        "allocations beyond one per published sample: {info:?}"
+    );
     assert!(info.bytes_max <= 64 && info.count_max <= 1, "{info:?}");
     assert_eq!(info.count_current, 0, "memory left allocated: {info:?}");
 
     // Lock-step: serving a request (input check, steps, publish, respond).
-    let server = services::step_service(&cycle.ports.node, &names).unwrap().server_builder().create().unwrap();
-    let step_client = services::step_service(&client, &names).unwrap().client_builder().create().unwrap();
+    let server = services::step_service(&cycle.ports.node, &names)
+        .unwrap()
+        .server_builder()
+        .create()
+        .unwrap();
+    let step_client = services::step_service(&client, &names)
+        .unwrap()
+        .client_builder()
+        .create()
+        .unwrap();
     let mut round = |n: u64, measured: bool| -> (u64, u64) {
         let pending = step_client
-            .send_copy(StepRequest { input: InputSample { seq: n, torque: [0.0, 50.0], ..Default::default() }, steps: (n % 4) as u32, reserved: 0 })
+            .send_copy(StepRequest {
+                input: InputSample {
+                    seq: n,
+                    torque: [0.0, 50.0],
+                    ..Default::default()
+                },
+                steps: (n % 4) as u32,
+                reserved: 0,
+            })
             .unwrap();
         let (mut allocs, mut bytes_max) = (0, 0);
         loop {
@@ -115,7 +157,12 @@ fn loop_body_allocates_only_iceoryx2_loan_blocks() {
         // per published step and per response: steps + 2, nothing else
         // (each at most 128 bytes and freed again).
         let (allocs, bytes_max) = round(n, true);
-        assert_eq!(allocs, n % 4 + 2, "request {n} ({} steps): unexpected allocations", n % 4);
+        assert_eq!(
+            allocs,
+            n % 4 + 2,
+            "request {n} ({} steps): unexpected allocations",
+            n % 4
+        );
         assert!(bytes_max <= 128, "request {n}: {bytes_max} bytes");
     }
 }

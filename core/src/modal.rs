@@ -141,7 +141,11 @@ pub fn undamped(lin: &Linearization) -> Result<[UndampedMode; NQ], ModalError> {
     let mut order: [usize; NQ] = core::array::from_fn(|i| i);
     order.sort_unstable_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b]));
     let rigid = (0..NQ)
-        .min_by(|&a, &b| eig.eigenvalues[a].abs().total_cmp(&eig.eigenvalues[b].abs()))
+        .min_by(|&a, &b| {
+            eig.eigenvalues[a]
+                .abs()
+                .total_cmp(&eig.eigenvalues[b].abs())
+        })
         .unwrap_or(0);
     let lt = l.transpose();
     let mut modes = [UndampedMode {
@@ -196,7 +200,10 @@ pub fn eigenvalues(a: &SMatrix<f64, NX, NX>) -> Option<SVector<Complex<f64>, NX>
 }
 
 /// Eigenvector position part for `λ` by two steps of inverse iteration.
-fn position_shape(a: &SMatrix<f64, NX, NX>, lambda: Complex<f64>) -> Option<SVector<Complex<f64>, NQ>> {
+fn position_shape(
+    a: &SMatrix<f64, NX, NX>,
+    lambda: Complex<f64>,
+) -> Option<SVector<Complex<f64>, NQ>> {
     let shift = lambda + Complex::new(1.0, 1.0) * (1e-9 * cabs(lambda) + 1e-12);
     let mut m: SMatrix<Complex<f64>, NX, NX> = a.map(|v| Complex::new(v, 0.0));
     for i in 0..NX {

@@ -182,6 +182,11 @@ impl Simulator {
         Ok(())
     }
 
+    /// The input of the last step (the one in use), or the initial input.
+    pub fn input(&self) -> &Input {
+        &self.last_input
+    }
+
     /// The evaluation at the current state with the last input.
     pub fn evaluation(&self) -> &Evaluation {
         &self.evals[self.current]

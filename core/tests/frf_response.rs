@@ -28,17 +28,23 @@ fn slow_road_input_moves_the_car_as_a_rigid_body() {
     let wheelbase = lin.wheelbase(&model);
     let (hub_x, _) = model.tire_x(&point);
     let f = 0.02; // Hz, far below the 2 Hz body modes
-    // both tires: the car follows the road
+                  // both tires: the car follows the road
     let h = frf::response(&lin, &Excitation::RoadBoth, f).unwrap();
     assert!((h[channel("heave")] - Complex::new(1.0, 0.0)).norm() < 1e-3);
     assert!(h[channel("travel_F")].norm() < 1e-3 && h[channel("travel_R")].norm() < 1e-3);
     // front tire only: the car pitches about the rear contact
     let h = frf::response(&lin, &Excitation::RoadFront, f).unwrap();
     let pitch = h[channel("pitch")];
-    assert!((pitch.re - 1.0 / wheelbase).abs() < 1e-2 / wheelbase, "pitch {pitch} rad/m vs 1/L");
+    assert!(
+        (pitch.re - 1.0 / wheelbase).abs() < 1e-2 / wheelbase,
+        "pitch {pitch} rad/m vs 1/L"
+    );
     let lever = (point.q[X_F] - hub_x[1]) / wheelbase;
     let heave = h[channel("heave")];
-    assert!((heave.re - lever).abs() < 1e-2 * lever, "heave {heave} m/m vs {lever}");
+    assert!(
+        (heave.re - lever).abs() < 1e-2 * lever,
+        "heave {heave} m/m vs {lever}"
+    );
 }
 
 #[test]
@@ -53,7 +59,10 @@ fn delayed_road_is_the_front_response_plus_the_delayed_rear_response() {
         let lag = Complex::new((w * delay).cos(), -(w * delay).sin());
         for i in 0..d.len() {
             let want = front[i] + rear[i] * lag;
-            assert!((d[i] - want).norm() <= 1e-9 * want.norm().max(1e-12), "channel {i} at {f} Hz");
+            assert!(
+                (d[i] - want).norm() <= 1e-9 * want.norm().max(1e-12),
+                "channel {i} at {f} Hz"
+            );
         }
     }
 }
@@ -121,7 +130,10 @@ struct Case {
 fn nonlinear_response(model: &Model, point: &State, case: &Case, f: f64) -> Vec<Complex<f64>> {
     let w = 2.0 * PI * f;
     let dt = 2e-4;
-    let config = StepConfig { dt, ..StepConfig::default() };
+    let config = StepConfig {
+        dt,
+        ..StepConfig::default()
+    };
     let mut sim = Simulator::new(*model, config, *point, Input::default()).unwrap();
     let period = 1.0 / f;
     let settle = (2.0f64).max(4.0 * period);
@@ -166,7 +178,11 @@ fn nonlinear_response(model: &Model, point: &State, case: &Case, f: f64) -> Vec<
             // forces with the road at the sample time (the step's input is
             // half a step old, which shows in the feed-through of eta)
             let eval = model
-                .evaluate(sim.state(), &input_at(t), halfcar_core::ContactLaw::Unilateral)
+                .evaluate(
+                    sim.state(),
+                    &input_at(t),
+                    halfcar_core::ContactLaw::Unilateral,
+                )
                 .unwrap();
             let o = halfcar_core::Outputs::new(model, sim.state(), &eval, t, 0);
             for (j, name) in case.outputs.iter().enumerate() {
@@ -189,12 +205,39 @@ fn nonlinear_response(model: &Model, point: &State, case: &Case, f: f64) -> Vec<
 fn nonlinear_model_driven_by_small_sinusoids_agrees_with_the_frf() {
     let (model, point, lin) = setup();
     let delay = lin.wheelbase(&model) / 10.0;
-    let road = &["heave", "pitch", "travel_F", "travel_R", "normal_force_F", "normal_force_R"];
+    let road = &[
+        "heave",
+        "pitch",
+        "travel_F",
+        "travel_R",
+        "normal_force_F",
+        "normal_force_R",
+    ];
     let cases = [
-        Case { excitation: Excitation::RoadBoth, amplitude: 1e-3, freqs: &[1.0, 2.2, 6.0, 17.0], outputs: road },
-        Case { excitation: Excitation::RoadDelay { delay }, amplitude: 1e-3, freqs: &[2.2, 17.0], outputs: road },
-        Case { excitation: Excitation::RoadFront, amplitude: 1e-3, freqs: &[2.2, 17.0], outputs: road },
-        Case { excitation: Excitation::TorqueRear, amplitude: 5.0, freqs: &[2.2, 17.0], outputs: &["pitch", "normal_force_F", "normal_force_R"] },
+        Case {
+            excitation: Excitation::RoadBoth,
+            amplitude: 1e-3,
+            freqs: &[1.0, 2.2, 6.0, 17.0],
+            outputs: road,
+        },
+        Case {
+            excitation: Excitation::RoadDelay { delay },
+            amplitude: 1e-3,
+            freqs: &[2.2, 17.0],
+            outputs: road,
+        },
+        Case {
+            excitation: Excitation::RoadFront,
+            amplitude: 1e-3,
+            freqs: &[2.2, 17.0],
+            outputs: road,
+        },
+        Case {
+            excitation: Excitation::TorqueRear,
+            amplitude: 5.0,
+            freqs: &[2.2, 17.0],
+            outputs: &["pitch", "normal_force_F", "normal_force_R"],
+        },
     ];
     let mut worst: f64 = 0.0;
     for case in &cases {
@@ -212,7 +255,11 @@ fn nonlinear_model_driven_by_small_sinusoids_agrees_with_the_frf() {
                     case.excitation, err
                 );
                 worst = worst.max(err);
-                assert!(err < 2e-3, "{:?} at {f} Hz, {name}: |ΔH|/|H| = {err:.3e}", case.excitation);
+                assert!(
+                    err < 2e-3,
+                    "{:?} at {f} Hz, {name}: |ΔH|/|H| = {err:.3e}",
+                    case.excitation
+                );
             }
         }
     }

@@ -29,7 +29,11 @@ fn diagonal_matrix_exponentiates_entrywise_at_every_pade_degree() {
         let e = expm(&a).unwrap();
         for i in 0..4 {
             let exact = d[i].exp();
-            assert!(((e[(i, i)] - exact) / exact).abs() < 1e-13, "scale {scale}: {} vs {exact}", e[(i, i)]);
+            assert!(
+                ((e[(i, i)] - exact) / exact).abs() < 1e-13,
+                "scale {scale}: {} vs {exact}",
+                e[(i, i)]
+            );
             for j in 0..4 {
                 if i != j {
                     assert_eq!(e[(i, j)], 0.0);
@@ -47,7 +51,11 @@ fn skew_matrix_gives_the_rotation() {
         let r = SMatrix::<f64, 2, 2>::new(theta.cos(), -theta.sin(), theta.sin(), theta.cos());
         // squaring amplifies roundoff roughly with the norm
         let tol = 1e-15 * (1.0 + theta) * 20.0;
-        assert!((e - r).amax() < tol, "theta {theta}: error {:e}", (e - r).amax());
+        assert!(
+            (e - r).amax() < tol,
+            "theta {theta}: error {:e}",
+            (e - r).amax()
+        );
     }
 }
 
@@ -78,7 +86,10 @@ fn small_matrices_agree_with_the_taylor_series() {
                 term = term * a / k as f64;
                 sum += term;
             }
-            assert!(rel_err(&expm(&a).unwrap(), &sum) < 2e-15 * 10.0, "norm {norm}");
+            assert!(
+                rel_err(&expm(&a).unwrap(), &sum) < 2e-15 * 10.0,
+                "norm {norm}"
+            );
         }
     }
 }
@@ -115,7 +126,10 @@ fn zero_order_hold_of_decoupled_first_order_states_matches_closed_form() {
         let e = (ai * dt).exp();
         assert!((ad[(i, i)] - e).abs() < 1e-14 * e.max(1.0));
         let exact = b[(i, i % NU)] * (e - 1.0) / ai;
-        assert!(((bd[(i, i % NU)] - exact) / exact).abs() < 1e-12, "state {i}");
+        assert!(
+            ((bd[(i, i % NU)] - exact) / exact).abs() < 1e-12,
+            "state {i}"
+        );
     }
     // A = 0: pure integrators, B_d = B dt
     let (ad, bd) = zero_order_hold(&SMatrix::zeros(), &b, dt).unwrap();

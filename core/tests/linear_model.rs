@@ -32,7 +32,11 @@ fn stiffness_and_damping_are_symmetric_and_spare_the_rolling_direction() {
     // K has exactly one (near-)zero eigenvalue; the other ten are positive.
     let eig = ((lin.stiffness + lin.stiffness.transpose()) * 0.5).symmetric_eigenvalues();
     let big = eig.amax();
-    let small: Vec<f64> = eig.iter().copied().filter(|v| v.abs() < 1e-8 * big).collect();
+    let small: Vec<f64> = eig
+        .iter()
+        .copied()
+        .filter(|v| v.abs() < 1e-8 * big)
+        .collect();
     assert_eq!(small.len(), 1, "eigenvalues {eig}");
     assert!(eig.iter().all(|v| *v > -1e-8 * big));
 }
@@ -43,7 +47,10 @@ fn damping_and_input_matrices_match_the_force_laws_of_model_md() {
     let p = *model.params();
     let d = &lin.damping;
     let close = |a: f64, b: f64, what: &str| {
-        assert!((a - b).abs() <= 1e-6 * b.abs().max(1.0), "{what}: {a} vs {b}")
+        assert!(
+            (a - b).abs() <= 1e-6 * b.abs().max(1.0),
+            "{what}: {a} vs {b}"
+        )
     };
     for axle in Axle::ALL {
         let (w, t, h) = (axle.wheel(), axle.tire_angle(), axle.tire_height());
@@ -53,13 +60,23 @@ fn damping_and_input_matrices_match_the_force_laws_of_model_md() {
         close(d[(w, w)], p.c_tq, "D[theta_w, theta_w]");
         close(d[(w, t)], -p.c_tq, "D[theta_w, theta_t]");
         // tire belt: torsional sidewall + tread damper at radius r0
-        close(d[(t, t)], p.c_tq + p.c_x * p.r0 * p.r0, "D[theta_t, theta_t]");
+        close(
+            d[(t, t)],
+            p.c_tq + p.c_x * p.r0 * p.r0,
+            "D[theta_t, theta_t]",
+        );
         close(d[(X_F, t)], p.c_x * p.r0, "D[x_f, theta_t]");
         // inputs: drive torque on wheel and frame, road through the contact
         let b = &lin.input;
         let k = axle.index();
         for i in 0..NQ {
-            let torque = if i == w { -1.0 } else if i == THETA_F { 1.0 } else { 0.0 };
+            let torque = if i == w {
+                -1.0
+            } else if i == THETA_F {
+                1.0
+            } else {
+                0.0
+            };
             close(b[(i, k)], torque, "B_q torque");
             let height = if i == h { p.k_c } else { 0.0 };
             close(b[(i, 2 + k)], height, "B_q road height");
@@ -73,14 +90,19 @@ fn damping_and_input_matrices_match_the_force_laws_of_model_md() {
 
 /// Nonlinear outputs (closed-sticking law) as the channels of `CHANNELS`.
 fn nonlinear_channels(model: &Model, state: &State, input: &Input) -> [f64; NY] {
-    let eval = model.evaluate(state, input, ContactLaw::ClosedSticking).unwrap();
+    let eval = model
+        .evaluate(state, input, ContactLaw::ClosedSticking)
+        .unwrap();
     let o = Outputs::new(model, state, &eval, 0.0, 0);
     let all = o.values(state);
     core::array::from_fn(|i| {
         if CHANNELS[i].name == "heave" {
             state.q[Y_F]
         } else {
-            let j = Outputs::CHANNELS.iter().position(|c| c.name == CHANNELS[i].name).unwrap();
+            let j = Outputs::CHANNELS
+                .iter()
+                .position(|c| c.name == CHANNELS[i].name)
+                .unwrap();
             all[j]
         }
     })
@@ -91,7 +113,11 @@ fn output_matrices_match_finite_differences_of_the_nonlinear_outputs() {
     let (model, point, lin) = setup();
     let y0 = nonlinear_channels(&model, &point, &Input::default());
     for i in 0..NY {
-        assert!((lin.y0[i] - y0[i]).abs() < 1e-9 * y0[i].abs().max(1.0), "y0 {}", CHANNELS[i].name);
+        assert!(
+            (lin.y0[i] - y0[i]).abs() < 1e-9 * y0[i].abs().max(1.0),
+            "y0 {}",
+            CHANNELS[i].name
+        );
     }
     // Columns of C: perturb one state; columns of D: one input.
     let h = 1e-6;
@@ -128,8 +154,14 @@ fn output_matrices_match_finite_differences_of_the_nonlinear_outputs() {
     }
     for i in 0..NY {
         let scale = c_fd.row(i).amax().max(d_fd.row(i).amax());
-        let err = (lin.c.row(i) - c_fd.row(i)).amax().max((lin.d.row(i) - d_fd.row(i)).amax());
-        assert!(err <= 1e-5 * scale, "{}: error {err:e} of {scale:e}", CHANNELS[i].name);
+        let err = (lin.c.row(i) - c_fd.row(i))
+            .amax()
+            .max((lin.d.row(i) - d_fd.row(i)).amax());
+        assert!(
+            err <= 1e-5 * scale,
+            "{}: error {err:e} of {scale:e}",
+            CHANNELS[i].name
+        );
     }
 }
 
@@ -138,7 +170,9 @@ fn quadratic_energy_matches_the_nonlinear_potential_near_the_equilibrium() {
     // V(q0 + δq) − V(q0) = ½ δqᵀ K δq + O(δ³) (the static force vanishes at q0).
     let (model, point, lin) = setup();
     let energy = |s: &State| {
-        let e = model.evaluate(s, &Input::default(), ContactLaw::Unilateral).unwrap();
+        let e = model
+            .evaluate(s, &Input::default(), ContactLaw::Unilateral)
+            .unwrap();
         model.energy(s, &e)
     };
     let v0 = energy(&point);
@@ -157,7 +191,10 @@ fn quadratic_energy_matches_the_nonlinear_potential_near_the_equilibrium() {
         }
         let dv = energy(&s).total() - v0.total();
         let quad = 0.5 * dq.dot(&(lin.stiffness * dq));
-        assert!((dv - quad).abs() < 2e-3 * quad.abs(), "ΔV {dv:e} vs ½δqᵀKδq {quad:e}");
+        assert!(
+            (dv - quad).abs() < 2e-3 * quad.abs(),
+            "ΔV {dv:e} vs ½δqᵀKδq {quad:e}"
+        );
     }
 }
 
@@ -170,9 +207,15 @@ fn acceleration_rows_of_a_match_the_nonlinear_accelerations() {
         x[i] = 1e-7 * ((i * 7919) % 13) as f64 - 6e-7;
     }
     let s = lin.absolute(&x);
-    let qdd = model.evaluate(&s, &Input::default(), ContactLaw::ClosedSticking).unwrap().qdd;
+    let qdd = model
+        .evaluate(&s, &Input::default(), ContactLaw::ClosedSticking)
+        .unwrap()
+        .qdd;
     let lin_qdd = lin.a * x;
-    let q0dd = model.evaluate(&point, &Input::default(), ContactLaw::ClosedSticking).unwrap().qdd;
+    let q0dd = model
+        .evaluate(&point, &Input::default(), ContactLaw::ClosedSticking)
+        .unwrap()
+        .qdd;
     for i in 0..NQ {
         let want = qdd[i] - q0dd[i];
         assert!(
@@ -191,7 +234,10 @@ fn compare_runs(input: Input, seconds: f64, channels: &[&str]) -> Vec<(String, f
     let config = StepConfig::default();
     // RK4 substeps make the nonlinear run's discretization error negligible
     // (it would otherwise show as a first-order mismatch).
-    let fine = StepConfig { substeps: 8, ..config };
+    let fine = StepConfig {
+        substeps: 8,
+        ..config
+    };
     let mut nl = Simulator::new(model, fine, point, Input::default()).unwrap();
     let mut li = LinearPlant::new(&lin, config, point, Input::default()).unwrap();
     let idx: Vec<usize> = channels
@@ -205,7 +251,10 @@ fn compare_runs(input: Input, seconds: f64, channels: &[&str]) -> Vec<(String, f
         nl.step(&input).unwrap();
         li.step(&input).unwrap();
         assert!(!nl.outputs().sliding.iter().any(|s| *s));
-        let (a, b) = (nl.outputs().values(nl.state()), li.outputs().values(li.state()));
+        let (a, b) = (
+            nl.outputs().values(nl.state()),
+            li.outputs().values(li.state()),
+        );
         for (k, &j) in idx.iter().enumerate() {
             peak[k] = peak[k].max((a[j] - base[j]).abs());
             err[k] = err[k].max((a[j] - b[j]).abs());
@@ -261,10 +310,17 @@ fn check_small_input(input: Input, primary: &[&str], tolerance: f64) {
     for ((name, rel, peak), (_, rel_h, peak_h)) in full.iter().zip(&half) {
         let (err, err_h) = (rel * peak, rel_h * peak_h);
         if primary.contains(&name.as_str()) {
-            assert!(*rel < tolerance, "{name}: error {:.3}% of peak {peak:e}", rel * 100.0);
+            assert!(
+                *rel < tolerance,
+                "{name}: error {:.3}% of peak {peak:e}",
+                rel * 100.0
+            );
         }
         if err > 1e-9 * peak.max(1.0) {
-            assert!(err / err_h > 3.0, "{name}: mismatch {err:e} -> {err_h:e} when the input halves (not second order)");
+            assert!(
+                err / err_h > 3.0,
+                "{name}: mismatch {err:e} -> {err_h:e} when the input halves (not second order)"
+            );
         }
     }
 }
@@ -272,9 +328,18 @@ fn check_small_input(input: Input, primary: &[&str], tolerance: f64) {
 #[test]
 fn one_millimetre_road_step_agrees_with_the_nonlinear_model() {
     for input in [
-        Input { road_height: [1e-3, 0.0], ..Input::default() },
-        Input { road_height: [1e-3, 1e-3], ..Input::default() },
-        Input { road_height: [0.0, -1e-3], ..Input::default() },
+        Input {
+            road_height: [1e-3, 0.0],
+            ..Input::default()
+        },
+        Input {
+            road_height: [1e-3, 1e-3],
+            ..Input::default()
+        },
+        Input {
+            road_height: [0.0, -1e-3],
+            ..Input::default()
+        },
     ] {
         check_small_input(input, &PRIMARY, 0.005);
     }
@@ -282,8 +347,19 @@ fn one_millimetre_road_step_agrees_with_the_nonlinear_model() {
 
 #[test]
 fn one_newton_metre_torque_step_agrees_with_the_nonlinear_model() {
-    let primary = ["pitch", "pitch_rate", "travel_F", "travel_R", "normal_force_F", "normal_force_R",
-        "long_force_F", "long_force_R", "speed", "wheel_speed_R", "accel_x"];
+    let primary = [
+        "pitch",
+        "pitch_rate",
+        "travel_F",
+        "travel_R",
+        "normal_force_F",
+        "normal_force_R",
+        "long_force_F",
+        "long_force_R",
+        "speed",
+        "wheel_speed_R",
+        "accel_x",
+    ];
     check_small_input(Input::rear_torque(1.0), &primary, 0.005);
 }
 
@@ -293,9 +369,18 @@ fn linear_plant_starts_at_the_equilibrium_outputs_and_stays_there_without_input(
     let config = StepConfig::default();
     let nl = Simulator::new(model, config, point, Input::default()).unwrap();
     let mut li = LinearPlant::new(&lin, config, point, Input::default()).unwrap();
-    let (a, b) = (nl.outputs().values(nl.state()), li.outputs().values(li.state()));
+    let (a, b) = (
+        nl.outputs().values(nl.state()),
+        li.outputs().values(li.state()),
+    );
     for i in 0..a.len() {
-        assert!((a[i] - b[i]).abs() <= 1e-9 * a[i].abs().max(1.0), "{}: {} vs {}", Outputs::CHANNELS[i].name, a[i], b[i]);
+        assert!(
+            (a[i] - b[i]).abs() <= 1e-9 * a[i].abs().max(1.0),
+            "{}: {} vs {}",
+            Outputs::CHANNELS[i].name,
+            a[i],
+            b[i]
+        );
     }
     for _ in 0..1000 {
         li.step(&Input::default()).unwrap();
@@ -317,7 +402,10 @@ fn linear_plant_refuses_bad_input_and_mismatched_anchors_without_changing() {
     for bad in [
         Input::rear_torque(f64::NAN),
         Input::rear_torque(1e6),
-        Input { road_rate: [0.0, f64::INFINITY], ..Input::default() },
+        Input {
+            road_rate: [0.0, f64::INFINITY],
+            ..Input::default()
+        },
     ] {
         assert!(matches!(li.step(&bad), Err(StepError::Input(_))));
         assert_eq!(*li.state(), state);
@@ -337,7 +425,11 @@ fn linear_plant_refuses_bad_input_and_mismatched_anchors_without_changing() {
 fn linear_plant_step_does_not_allocate() {
     let (_, point, lin) = setup();
     let mut li = LinearPlant::new(&lin, StepConfig::default(), point, Input::default()).unwrap();
-    let input = Input { torque: [0.0, 5.0], road_height: [1e-3, 0.0], road_rate: [0.01, 0.0] };
+    let input = Input {
+        torque: [0.0, 5.0],
+        road_height: [1e-3, 0.0],
+        road_rate: [0.01, 0.0],
+    };
     let info = allocation_counter::measure(|| {
         for _ in 0..100 {
             li.step(&input).unwrap();
@@ -354,7 +446,9 @@ fn linear_energy_is_conserved_without_damping_and_input() {
     }
     p.set("c_x", 1e-9).unwrap();
     let model = Model::new(p).unwrap();
-    let eq = model.equilibrium(&equilibrium::initial_position(), &Default::default()).unwrap();
+    let eq = model
+        .equilibrium(&equilibrium::initial_position(), &Default::default())
+        .unwrap();
     let lin = model.linearize(&eq.state).unwrap();
     let mut start = eq.state;
     start.q[Y_F] += 2e-3;
@@ -367,7 +461,10 @@ fn linear_energy_is_conserved_without_damping_and_input() {
         li.step(&Input::default()).unwrap();
         worst = worst.max((li.outputs().energy.total() - e0).abs());
     }
-    assert!(worst < 1e-6 * swing.abs(), "energy drift {worst:e} J of {swing:e} J");
+    assert!(
+        worst < 1e-6 * swing.abs(),
+        "energy drift {worst:e} J of {swing:e} J"
+    );
 }
 
 #[test]
@@ -376,8 +473,14 @@ fn print_comparison() {
     let mut channels = ALL.to_vec();
     channels.push("energy_total");
     for input in [
-        Input { road_height: [1e-3, 0.0], ..Input::default() },
-        Input { road_height: [1e-3, 1e-3], ..Input::default() },
+        Input {
+            road_height: [1e-3, 0.0],
+            ..Input::default()
+        },
+        Input {
+            road_height: [1e-3, 1e-3],
+            ..Input::default()
+        },
         Input::rear_torque(1.0),
     ] {
         println!("{input:?}");

@@ -22,7 +22,10 @@ fn undamped_shapes_are_mass_normalised_and_diagonalise_k() {
     let modes = modal::undamped(&lin).unwrap();
     let phi = SMatrix::<f64, NQ, NQ>::from_fn(|i, k| modes[k].shape[i]);
     let gm = phi.transpose() * lin.mass * phi;
-    assert!((gm - SMatrix::<f64, NQ, NQ>::identity()).amax() < 1e-10, "ΦᵀMΦ = {gm}");
+    assert!(
+        (gm - SMatrix::<f64, NQ, NQ>::identity()).amax() < 1e-10,
+        "ΦᵀMΦ = {gm}"
+    );
     let ks = (lin.stiffness + lin.stiffness.transpose()) * 0.5;
     let gk = phi.transpose() * ks * phi;
     let top = modes[NQ - 1].omega_squared;
@@ -78,7 +81,11 @@ fn heave_mode_frequency_matches_a_two_spring_estimate() {
         .expect("a heave mode");
     // the estimate ignores the links' and wheels' share of the moving mass
     let rel = (heave.frequency_hz - estimate).abs() / estimate;
-    assert!(rel < 0.1, "heave {} Hz vs estimate {estimate} Hz", heave.frequency_hz);
+    assert!(
+        rel < 0.1,
+        "heave {} Hz vs estimate {estimate} Hz",
+        heave.frequency_hz
+    );
 }
 
 #[test]
@@ -96,7 +103,10 @@ fn damped_modes_without_damping_have_the_undamped_frequencies() {
     for k in 1..NQ {
         assert_eq!(damped[k].kind, DampedKind::Oscillatory);
         let (fd, fu) = (damped[k].frequency_hz, undamped[k].frequency_hz);
-        assert!((fd - fu).abs() < 1e-6 * fu, "mode {k}: damped {fd} Hz vs undamped {fu} Hz");
+        assert!(
+            (fd - fu).abs() < 1e-6 * fu,
+            "mode {k}: damped {fd} Hz vs undamped {fu} Hz"
+        );
         assert!(damped[k].damping_ratio.abs() < 1e-6);
     }
 }
@@ -108,13 +118,19 @@ fn damped_modes_of_the_car_are_stable_and_account_for_every_eigenvalue() {
     let lambdas = modal::eigenvalues(&lin.a).unwrap();
     let mut count = 2; // rigid: double zero
     for m in damped.iter().skip(1) {
-        count += if m.kind == DampedKind::Oscillatory { 2 } else { 1 };
+        count += if m.kind == DampedKind::Oscillatory {
+            2
+        } else {
+            1
+        };
         assert!(m.eigenvalue.re < 0.0, "unstable or undamped mode {m:?}");
         assert!(m.damping_ratio > 0.0 && m.damping_ratio <= 1.0);
         let f: f64 = m.energy_fraction.iter().sum();
         assert!((f - 1.0).abs() < 1e-9, "fractions sum {f}");
         // it is an eigenvalue: det(A − λI) small relative to its neighbours
-        assert!(lambdas.iter().any(|l| (l - m.eigenvalue).norm() < 1e-12 * m.eigenvalue.norm()));
+        assert!(lambdas
+            .iter()
+            .any(|l| (l - m.eigenvalue).norm() < 1e-12 * m.eigenvalue.norm()));
     }
     assert_eq!(count, 22);
     // the two dropped eigenvalues are the rolling double zero, far below the rest

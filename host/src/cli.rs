@@ -39,6 +39,7 @@ pub enum Command {
 
 /// Parse the arguments, run the command, map errors to a message and exit code 1.
 pub fn main() -> ExitCode {
+    restore_default_sigpipe();
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Simulate(args) => commands::simulate::run(args),
@@ -58,5 +59,16 @@ pub fn main() -> ExitCode {
             eprintln!("halfcar: error: {err:#}");
             ExitCode::FAILURE
         }
+    }
+}
+
+/// Die quietly on a closed pipe (`halfcar ... | head`) like other Unix
+/// tools, instead of Rust's default of ignoring SIGPIPE and panicking in
+/// `println!`.
+fn restore_default_sigpipe() {
+    // SAFETY: resetting a signal disposition to its default before any
+    // thread is started has no memory-safety preconditions.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
 }

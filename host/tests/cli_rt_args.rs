@@ -12,7 +12,10 @@ fn halfcar(args: &[&str]) -> (bool, String) {
         .args(args)
         .output()
         .expect("run halfcar");
-    (out.status.success(), String::from_utf8_lossy(&out.stderr).into_owned())
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
 }
 
 #[test]
@@ -30,7 +33,10 @@ fn bad_run_options_are_named() {
     ] {
         let (ok, err) = halfcar(args);
         assert!(!ok, "{args:?} should fail");
-        assert!(err.contains(needle), "{args:?}: message `{err}` should name {needle}");
+        assert!(
+            err.contains(needle),
+            "{args:?}: message `{err}` should name {needle}"
+        );
         assert!(!err.contains("panicked"), "{args:?} panicked: {err}");
     }
 }

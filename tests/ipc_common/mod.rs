@@ -128,7 +128,13 @@ impl Proc {
     pub fn wait_for_stderr(&self, needle: &str, limit: Duration) -> String {
         let start = Instant::now();
         loop {
-            if let Some(l) = self.stderr.lock().unwrap().iter().find(|l| l.contains(needle)) {
+            if let Some(l) = self
+                .stderr
+                .lock()
+                .unwrap()
+                .iter()
+                .find(|l| l.contains(needle))
+            {
                 return l.clone();
             }
             if start.elapsed() > limit {

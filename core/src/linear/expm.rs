@@ -135,11 +135,11 @@ where
     let a4 = a2 * a2;
     let a6 = a4 * a2;
     let b = &B13;
-    let u_inner = a6 * (a6 * b[13] + a4 * b[11] + a2 * b[9]) + a6 * b[7] + a4 * b[5] + a2 * b[3]
-        + id * b[1];
+    let u_inner =
+        a6 * (a6 * b[13] + a4 * b[11] + a2 * b[9]) + a6 * b[7] + a4 * b[5] + a2 * b[3] + id * b[1];
     let u = a1 * u_inner;
-    let v = a6 * (a6 * b[12] + a4 * b[10] + a2 * b[8]) + a6 * b[6] + a4 * b[4] + a2 * b[2]
-        + id * b[0];
+    let v =
+        a6 * (a6 * b[12] + a4 * b[10] + a2 * b[8]) + a6 * b[6] + a4 * b[4] + a2 * b[2] + id * b[0];
     let mut r = pade_ratio(&u, &v)?;
     for _ in 0..s {
         r = r * r;

@@ -74,7 +74,9 @@ impl core::fmt::Display for LinearizeError {
             LinearizeError::NotAtRest(i) => {
                 write!(f, "linearization point must be at rest (qd[{i}] != 0)")
             }
-            LinearizeError::NonFinite(i) => write!(f, "linearization point entry {i} is not finite"),
+            LinearizeError::NonFinite(i) => {
+                write!(f, "linearization point entry {i} is not finite")
+            }
             LinearizeError::Dynamics(e) => write!(f, "cannot evaluate the model: {e}"),
             LinearizeError::NonFiniteDerivative => f.write_str("a derivative is not finite"),
         }
@@ -151,7 +153,12 @@ impl OutputMap {
         for axle in Axle::ALL {
             let k = axle.index();
             let m = &self.axles[k];
-            let (w, t, h, l) = (axle.wheel(), axle.tire_angle(), axle.tire_height(), axle.link());
+            let (w, t, h, l) = (
+                axle.wheel(),
+                axle.tire_angle(),
+                axle.tire_height(),
+                axle.link(),
+            );
             y[5 + k] = -dv(w);
             y[7 + k] = -self.r0 * dv(w);
             let psi = m.sign * (dq(l) - dq(THETA_F));
@@ -299,11 +306,17 @@ impl Model {
         let mut c = SMatrix::<f64, NY, NX>::zeros();
         let mut d = SMatrix::<f64, NY, NU>::zeros();
         for j in 0..NX {
-            let y = outputs.eval(&SVector::from_fn(|i, _| (i == j) as u8 as f64), &SVector::zeros());
+            let y = outputs.eval(
+                &SVector::from_fn(|i, _| (i == j) as u8 as f64),
+                &SVector::zeros(),
+            );
             c.set_column(j, &SVector::from(y));
         }
         for j in 0..NU {
-            let y = outputs.eval(&SVector::zeros(), &SVector::from_fn(|i, _| (i == j) as u8 as f64));
+            let y = outputs.eval(
+                &SVector::zeros(),
+                &SVector::from_fn(|i, _| (i == j) as u8 as f64),
+            );
             d.set_column(j, &SVector::from(y));
         }
 

@@ -142,7 +142,11 @@ impl LinearPlant {
         let x = lin.deviation(&state);
         let mut z = [0.0; COLS];
         for (i, v) in z.iter_mut().enumerate() {
-            *v = if i < NX { x[i] } else { input.to_array()[i - NX] };
+            *v = if i < NX {
+                x[i]
+            } else {
+                input.to_array()[i - NX]
+            };
         }
         let u0 = SVector::<f64, NU>::from(input.to_array());
         let acc0 = lin.outputs.acceleration_rows().0 * x + lin.outputs.acceleration_rows().1 * u0;

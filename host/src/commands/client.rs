@@ -13,7 +13,6 @@ use crate::ipc::services::{self, Names};
 use crate::rt::clock::now_ns;
 use crate::rt::stats::Latency;
 use crate::rt::{sched, signals};
-use crate::scenario::Scenario;
 use anyhow::{anyhow, bail, Result};
 use serde_json::json;
 use std::path::PathBuf;
@@ -330,7 +329,7 @@ fn lock_step(names: &Names, a: &LockStepArgs) -> Result<serde_json::Value> {
     }
     let timeout = (a.timeout_ms.max(0.0) * 1e6) as u64;
     let model = a.model.model()?;
-    let scenario = Scenario::standing_start();
+    let scenario = a.model.scenario()?;
     let node = services::node("halfcar-lockstep")?;
     let client = services::step_service(&node, names)?
         .client_builder()
@@ -358,7 +357,10 @@ fn lock_step(names: &Names, a: &LockStepArgs) -> Result<serde_json::Value> {
             break s;
         }
         if now_ns() > wait_end {
-            bail!("no lock-step server on {} (is `halfcar run --lock-step` running?)", names.step);
+            bail!(
+                "no lock-step server on {} (is `halfcar run --lock-step` running?)",
+                names.step
+            );
         }
     };
     let mut csv = match &a.csv {
@@ -377,19 +379,34 @@ fn lock_step(names: &Names, a: &LockStepArgs) -> Result<serde_json::Value> {
         let input = scenario.input(&model, sample.time, &sample.state());
         seq += 1;
         let t0 = now_ns();
-        let reply = call(StepRequest {
-            input: InputSample::from_input(seq, &input),
-            steps,
-            reserved: 0,
-        }, timeout)?
-        .ok_or_else(|| anyhow!("no response to step request {seq} within {} ms", a.timeout_ms))?;
+        let reply = call(
+            StepRequest {
+                input: InputSample::from_input(seq, &input),
+                steps,
+                reserved: 0,
+            },
+            timeout,
+        )?
+        .ok_or_else(|| {
+            anyhow!(
+                "no response to step request {seq} within {} ms",
+                a.timeout_ms
+            )
+        })?;
         rtt.record(now_ns() - t0);
         if reply.input_seq != seq {
-            bail!("response to request {} answered request {}", seq, reply.input_seq);
+            bail!(
+                "response to request {} answered request {}",
+                seq,
+                reply.input_seq
+            );
         }
         taken += reply.step.saturating_sub(sample.step);
         if reply.step == sample.step {
-            bail!("the model refused step request {seq} (flags {:#x})", reply.flags);
+            bail!(
+                "the model refused step request {seq} (flags {:#x})",
+                reply.flags
+            );
         }
         sample = reply;
         if let Some(c) = csv.as_mut() {

@@ -42,7 +42,8 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> Result<ExitCode> {
-    if !(args.fmin.is_finite() && args.fmax.is_finite() && args.fmin > 0.0 && args.fmax > args.fmin) {
+    if !(args.fmin.is_finite() && args.fmax.is_finite() && args.fmin > 0.0 && args.fmax > args.fmin)
+    {
         bail!("need 0 < --fmin < --fmax (finite, in Hz)");
     }
     if !(2..=100_000).contains(&args.points) {
@@ -68,12 +69,18 @@ pub fn run(args: Args) -> Result<ExitCode> {
     let wheelbase = lin.wheelbase(&model);
     let delay = match (args.input.as_str(), args.speed) {
         ("road-delay", None) => bail!("--input road-delay needs --speed V [m/s]"),
-        (_, Some(v)) if !(v.is_finite() && v > 0.0) => bail!("--speed must be a positive number of m/s"),
+        (_, Some(v)) if !(v.is_finite() && v > 0.0) => {
+            bail!("--speed must be a positive number of m/s")
+        }
         (_, Some(v)) => wheelbase / v,
         (_, None) => 0.0,
     };
     let excitation = Excitation::from_name(&args.input, delay).ok_or_else(|| {
-        anyhow!("unknown input `{}` (choose from {})", args.input, Excitation::NAMES.join(", "))
+        anyhow!(
+            "unknown input `{}` (choose from {})",
+            args.input,
+            Excitation::NAMES.join(", ")
+        )
     })?;
     let freqs: Vec<f64> = (0..args.points)
         .map(|i| frf::log_point(args.fmin, args.fmax, args.points, i))
@@ -90,7 +97,8 @@ pub fn run(args: Args) -> Result<ExitCode> {
     }
     ensure_dir(&args.out)?;
     let path = args.out.join(format!("frf_{}.csv", args.input));
-    let mut w = csv::Writer::from_path(&path).with_context(|| format!("cannot write {}", path.display()))?;
+    let mut w = csv::Writer::from_path(&path)
+        .with_context(|| format!("cannot write {}", path.display()))?;
     let in_unit = excitation.unit();
     let mut header = vec!["frequency [Hz]".to_string()];
     for &o in &outputs {
@@ -111,10 +119,20 @@ pub fn run(args: Args) -> Result<ExitCode> {
     // One Bode picture per output (their units differ).
     for (k, &o) in outputs.iter().enumerate() {
         let c = CHANNELS[o];
-        let curve = crate::plots::BodeCurve { label: c.name.to_string(), magnitude: mag[k].clone(), phase_deg: phase[k].clone() };
+        let curve = crate::plots::BodeCurve {
+            label: c.name.to_string(),
+            magnitude: mag[k].clone(),
+            phase_deg: phase[k].clone(),
+        };
         let title = format!("{} response to {}", c.name, args.input);
         let unit = format!("{}/{in_unit}", c.unit);
-        crate::plots::bode(&freqs, &[curve], &title, &unit, &args.out.join(format!("bode_{}_{}.png", args.input, c.name)))?;
+        crate::plots::bode(
+            &freqs,
+            &[curve],
+            &title,
+            &unit,
+            &args.out.join(format!("bode_{}_{}.png", args.input, c.name)),
+        )?;
     }
 
     println!(
@@ -124,18 +142,25 @@ pub fn run(args: Args) -> Result<ExitCode> {
         args.fmax,
         args.points,
         if matches!(excitation, Excitation::RoadDelay { .. }) {
-            format!(", rear delay {delay:.4} s = wheelbase {wheelbase:.4} m / {} m/s", args.speed.unwrap_or(0.0))
+            format!(
+                ", rear delay {delay:.4} s = wheelbase {wheelbase:.4} m / {} m/s",
+                args.speed.unwrap_or(0.0)
+            )
         } else {
             String::new()
         }
     );
     for (k, &o) in outputs.iter().enumerate() {
-        let (i, peak) = mag[k]
-            .iter()
-            .enumerate()
-            .fold((0, f64::MIN), |a, (i, &m)| if m > a.1 { (i, m) } else { a });
+        let (i, peak) =
+            mag[k]
+                .iter()
+                .enumerate()
+                .fold((0, f64::MIN), |a, (i, &m)| if m > a.1 { (i, m) } else { a });
         let c = CHANNELS[o];
-        println!("  {:>15}: peak {peak:.4e} {}/{in_unit} at {:.3} Hz", c.name, c.unit, freqs[i]);
+        println!(
+            "  {:>15}: peak {peak:.4e} {}/{in_unit} at {:.3} Hz",
+            c.name, c.unit, freqs[i]
+        );
     }
     println!("table           {}", path.display());
     Ok(ExitCode::SUCCESS)

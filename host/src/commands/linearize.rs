@@ -52,8 +52,14 @@ fn rows<R: Dim, C: Dim, S: RawStorage<f64, R, C>>(m: &Matrix<f64, R, C, S>) -> V
         .collect()
 }
 
-fn write_matrix(path: &Path, rows: &[Vec<f64>], row_names: &[String], col_names: &[String]) -> Result<()> {
-    let mut w = csv::Writer::from_path(path).with_context(|| format!("cannot write {}", path.display()))?;
+fn write_matrix(
+    path: &Path,
+    rows: &[Vec<f64>],
+    row_names: &[String],
+    col_names: &[String],
+) -> Result<()> {
+    let mut w =
+        csv::Writer::from_path(path).with_context(|| format!("cannot write {}", path.display()))?;
     let mut header = vec![String::from("row")];
     header.extend(col_names.iter().cloned());
     w.write_record(&header)?;
@@ -80,14 +86,38 @@ pub fn run(args: Args) -> Result<ExitCode> {
     // (file stem, matrix, row names, column names, meaning)
     let matrices: Vec<(&str, Vec<Vec<f64>>, &Vec<String>, &Vec<String>, &str)> = vec![
         ("M", rows(&lin.mass), &coords, &coords, "mass matrix"),
-        ("D", rows(&lin.damping), &coords, &coords, "damping -d(Q-b)/dqd"),
-        ("K", rows(&lin.stiffness), &coords, &coords, "stiffness -d(Q-b)/dq"),
-        ("Bq", rows(&lin.input), &coords, &inputs, "second-order input dQ/du"),
+        (
+            "D",
+            rows(&lin.damping),
+            &coords,
+            &coords,
+            "damping -d(Q-b)/dqd",
+        ),
+        (
+            "K",
+            rows(&lin.stiffness),
+            &coords,
+            &coords,
+            "stiffness -d(Q-b)/dq",
+        ),
+        (
+            "Bq",
+            rows(&lin.input),
+            &coords,
+            &inputs,
+            "second-order input dQ/du",
+        ),
         ("A", rows(&lin.a), &states, &states, "first-order system"),
         ("B", rows(&lin.b), &states, &inputs, "first-order input"),
         ("C", rows(&lin.c), &outputs, &states, "output"),
         ("Dy", rows(&lin.d), &outputs, &inputs, "feedthrough"),
-        ("Ad", rows(&ad), &states, &states, "zero-order hold A_d = exp(A dt)"),
+        (
+            "Ad",
+            rows(&ad),
+            &states,
+            &states,
+            "zero-order hold A_d = exp(A dt)",
+        ),
         ("Bd", rows(&bd), &states, &inputs, "zero-order hold B_d"),
     ];
     let out = match (&args.out, args.json) {

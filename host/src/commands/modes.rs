@@ -55,45 +55,100 @@ pub fn run(args: Args) -> Result<ExitCode> {
     let labels: Vec<String> = modes
         .undamped
         .iter()
-        .map(|m| if m.rigid { "rolling (rigid)".into() } else { label(&m.energy_fraction) })
+        .map(|m| {
+            if m.rigid {
+                "rolling (rigid)".into()
+            } else {
+                label(&m.energy_fraction)
+            }
+        })
         .collect();
     let damped_labels: Vec<String> = modes
         .damped
         .iter()
-        .map(|m| if m.kind == DampedKind::Rigid { "rolling (rigid)".into() } else { label(&m.energy_fraction) })
+        .map(|m| {
+            if m.kind == DampedKind::Rigid {
+                "rolling (rigid)".into()
+            } else {
+                label(&m.energy_fraction)
+            }
+        })
         .collect();
 
     if let Some(dir) = &args.out {
         ensure_dir(dir)?;
         let path = dir.join("modes.csv");
-        let mut w = csv::Writer::from_path(&path).with_context(|| format!("cannot write {}", path.display()))?;
-        let mut header = vec!["mode".to_string(), "frequency [Hz]".into(), "omega_squared [1/s^2]".into(), "rigid".into(), "label".into()];
+        let mut w = csv::Writer::from_path(&path)
+            .with_context(|| format!("cannot write {}", path.display()))?;
+        let mut header = vec![
+            "mode".to_string(),
+            "frequency [Hz]".into(),
+            "omega_squared [1/s^2]".into(),
+            "rigid".into(),
+            "label".into(),
+        ];
         header.extend(COORD_NAMES.iter().map(|n| format!("shape.{n}")));
         header.extend(COORD_NAMES.iter().map(|n| format!("energy.{n}")));
         w.write_record(&header)?;
         for (k, m) in modes.undamped.iter().enumerate() {
-            let mut rec = vec![k.to_string(), m.frequency_hz.to_string(), m.omega_squared.to_string(), m.rigid.to_string(), labels[k].clone()];
+            let mut rec = vec![
+                k.to_string(),
+                m.frequency_hz.to_string(),
+                m.omega_squared.to_string(),
+                m.rigid.to_string(),
+                labels[k].clone(),
+            ];
             rec.extend(m.shape.iter().map(|v| format!("{v:e}")));
             rec.extend(m.energy_fraction.iter().map(|v| format!("{v:.6}")));
             w.write_record(&rec)?;
         }
         w.flush()?;
         let path = dir.join("damped.csv");
-        let mut w = csv::Writer::from_path(&path).with_context(|| format!("cannot write {}", path.display()))?;
-        let mut header = vec!["mode".to_string(), "kind".into(), "frequency [Hz]".into(), "natural_frequency [Hz]".into(), "damping_ratio [1]".into(), "re [1/s]".into(), "im [1/s]".into(), "label".into()];
+        let mut w = csv::Writer::from_path(&path)
+            .with_context(|| format!("cannot write {}", path.display()))?;
+        let mut header = vec![
+            "mode".to_string(),
+            "kind".into(),
+            "frequency [Hz]".into(),
+            "natural_frequency [Hz]".into(),
+            "damping_ratio [1]".into(),
+            "re [1/s]".into(),
+            "im [1/s]".into(),
+            "label".into(),
+        ];
         header.extend(COORD_NAMES.iter().map(|n| format!("energy.{n}")));
         w.write_record(&header)?;
         for (k, m) in modes.damped.iter().enumerate() {
-            let mut rec = vec![k.to_string(), kind_name(m.kind).into(), m.frequency_hz.to_string(), m.natural_frequency_hz.to_string(), m.damping_ratio.to_string(), m.eigenvalue.re.to_string(), m.eigenvalue.im.to_string(), damped_labels[k].clone()];
+            let mut rec = vec![
+                k.to_string(),
+                kind_name(m.kind).into(),
+                m.frequency_hz.to_string(),
+                m.natural_frequency_hz.to_string(),
+                m.damping_ratio.to_string(),
+                m.eigenvalue.re.to_string(),
+                m.eigenvalue.im.to_string(),
+                damped_labels[k].clone(),
+            ];
             rec.extend(m.energy_fraction.iter().map(|v| format!("{v:.6}")));
             w.write_record(&rec)?;
         }
         w.flush()?;
         // One picture per undamped mode: the point that moves most moves 5 cm.
         for (k, m) in modes.undamped.iter().enumerate() {
-            let scale = crate::plots::mode_scale(&model, &lin.point.q, &m.shape, 0.05).unwrap_or(1.0);
-            let title = format!("mode {k}: {:.2} Hz, {} (exaggerated x{scale:.3})", m.frequency_hz, labels[k]);
-            crate::plots::mode_shape(&model, &lin.point.q, &m.shape, scale, &title, &dir.join(format!("mode_{k:02}.png")))?;
+            let scale =
+                crate::plots::mode_scale(&model, &lin.point.q, &m.shape, 0.05).unwrap_or(1.0);
+            let title = format!(
+                "mode {k}: {:.2} Hz, {} (exaggerated x{scale:.3})",
+                m.frequency_hz, labels[k]
+            );
+            crate::plots::mode_shape(
+                &model,
+                &lin.point.q,
+                &m.shape,
+                scale,
+                &title,
+                &dir.join(format!("mode_{k:02}.png")),
+            )?;
         }
     }
 
@@ -128,7 +183,10 @@ pub fn run(args: Args) -> Result<ExitCode> {
             println!("  {k:>2}  {:>10.4}  {}", m.frequency_hz, labels[k]);
         }
         println!("damped modes (eigenvalues of A):");
-        println!("  {:>2}  {:>10}  {:>10}  {:>7}  label", "#", "f_d [Hz]", "f_n [Hz]", "zeta");
+        println!(
+            "  {:>2}  {:>10}  {:>10}  {:>7}  label",
+            "#", "f_d [Hz]", "f_n [Hz]", "zeta"
+        );
         for (k, m) in modes.damped.iter().enumerate() {
             println!(
                 "  {k:>2}  {:>10.4}  {:>10.4}  {:>7.4}  {}",

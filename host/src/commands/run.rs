@@ -33,24 +33,24 @@ const LOG_QUEUE: usize = 4096;
 pub struct Args {
     #[command(flatten)]
     pub model: ModelArgs,
-    /// Loop rate [Hz].
-    #[arg(long, default_value_t = 1000.0)]
-    pub rate: f64,
+    /// Loop rate [Hz] (default: 1 / (dt · steps-per-period), 1 kHz for the built-in scenario).
+    #[arg(long)]
+    pub rate: Option<f64>,
     /// Model steps per period.
     #[arg(long, default_value_t = 1)]
     pub steps_per_period: u32,
-    /// Model step [s] (default: period / steps-per-period).
+    /// Model step [s] (default: period / steps-per-period when --rate is given, else the scenario's).
     #[arg(long)]
     pub dt: Option<f64>,
-    /// Integrator: rk4, semi-implicit-euler, linearly-implicit-euler.
-    #[arg(long, default_value = "rk4")]
-    pub integrator: String,
-    /// Integrator substeps per model step.
-    #[arg(long, default_value_t = 1)]
-    pub substeps: u32,
-    /// Which model: nonlinear or linear.
-    #[arg(long = "model", value_enum, default_value_t = PlantKind::Nonlinear)]
-    pub plant: PlantKind,
+    /// Integrator: rk4, semi-implicit-euler, linearly-implicit-euler (default: the scenario's).
+    #[arg(long)]
+    pub integrator: Option<String>,
+    /// Integrator substeps per model step (default: the scenario's).
+    #[arg(long)]
+    pub substeps: Option<u32>,
+    /// Which model: nonlinear or linear (default: the scenario's).
+    #[arg(long = "model", value_enum)]
+    pub plant: Option<PlantKind>,
     /// Wall-clock duration [s] (default: until Ctrl-C or SIGTERM).
     #[arg(long)]
     pub duration: Option<f64>,
@@ -94,6 +94,8 @@ pub struct Args {
 
 /// Validated settings.
 struct Settings {
+    rate_hz: f64,
+    plant: PlantKind,
     period_ns: u64,
     spin_ns: u64,
     end_ns: Option<u64>,
@@ -102,26 +104,37 @@ struct Settings {
 }
 
 impl Args {
+    /// The scenario (`--scenario` or the built-in standing start) with this
+    /// command's overrides; its `dt · steps-per-period` is the loop period.
     fn scenario(&self) -> Result<Scenario> {
-        if !(self.rate.is_finite() && self.rate > 0.0 && self.rate <= 100_000.0) {
-            bail!("--rate must be between 0 and 100000 Hz");
-        }
         if self.steps_per_period == 0 || self.steps_per_period > 10_000 {
             bail!("--steps-per-period must be between 1 and 10000");
         }
-        let mut s = Scenario::standing_start();
-        s.step.dt = self
-            .dt
-            .unwrap_or(1.0 / self.rate / self.steps_per_period as f64);
-        s.step.substeps = self.substeps;
-        s.step.integrator = Integrator::from_name(&self.integrator).ok_or_else(|| {
-            let names: Vec<_> = Integrator::ALL.iter().map(|i| i.name()).collect();
-            anyhow::anyhow!(
-                "unknown integrator `{}` (choose one of {})",
-                self.integrator,
-                names.join(", ")
-            )
-        })?;
+        let mut s = self.model.scenario()?;
+        let spp = self.steps_per_period as f64;
+        match (self.rate, self.dt) {
+            (Some(rate), _) if !(rate.is_finite() && rate > 0.0 && rate <= 100_000.0) => {
+                bail!("--rate must be between 0 and 100000 Hz")
+            }
+            (Some(rate), None) => s.step.dt = 1.0 / rate / spp,
+            (_, Some(dt)) => s.step.dt = dt,
+            (None, None) => {}
+        }
+        if let Some(n) = self.substeps {
+            s.step.substeps = n;
+        }
+        if let Some(name) = &self.integrator {
+            s.step.integrator = Integrator::from_name(name).ok_or_else(|| {
+                let names: Vec<_> = Integrator::ALL.iter().map(|i| i.name()).collect();
+                anyhow::anyhow!(
+                    "unknown integrator `{name}` (choose one of {})",
+                    names.join(", ")
+                )
+            })?;
+        }
+        if let Some(kind) = self.plant {
+            s.model = kind;
+        }
         s.wings |= self.model.wings;
         s.step
             .validate()
@@ -129,7 +142,17 @@ impl Args {
         Ok(s)
     }
 
-    fn settings(&self) -> Result<Settings> {
+    /// Loop rate [Hz]: `--rate`, or one period per `steps-per-period` model steps.
+    fn rate(&self, scenario: &Scenario) -> f64 {
+        self.rate
+            .unwrap_or(1.0 / (scenario.step.dt * self.steps_per_period as f64))
+    }
+
+    fn settings(&self, scenario: &Scenario) -> Result<Settings> {
+        let rate_hz = self.rate(scenario);
+        if !(rate_hz.is_finite() && rate_hz > 0.0 && rate_hz <= 100_000.0) {
+            bail!("the loop rate 1/(dt*steps-per-period) = {rate_hz} Hz must be between 0 and 100000 Hz");
+        }
         let positive = |v: f64, what: &str| -> Result<f64> {
             if v.is_finite() && v >= 0.0 {
                 Ok(v)
@@ -137,7 +160,7 @@ impl Args {
                 bail!("{what} must be a finite number >= 0")
             }
         };
-        let period_ns = (1e9 / self.rate).round() as u64;
+        let period_ns = (1e9 / rate_hz).round() as u64;
         let spin_ns = (positive(self.spin_us, "--spin-us")? * 1e3) as u64;
         if spin_ns >= period_ns {
             bail!("--spin-us must be shorter than the period");
@@ -146,8 +169,9 @@ impl Args {
             Some(d) => Some(now_ns() + (positive(d, "--duration")? * 1e9) as u64),
             None => None,
         };
-        let max_catch_up =
-            ((positive(self.max_catch_up_ms, "--max-catch-up-ms")? * 1e6) as u64 / period_ns).max(1);
+        let max_catch_up = ((positive(self.max_catch_up_ms, "--max-catch-up-ms")? * 1e6) as u64
+            / period_ns)
+            .max(1);
         let input_timeout_ns = (positive(self.input_timeout, "--input-timeout")? * 1e6) as u64;
         if let Some(p) = self.priority {
             if !(1..=99).contains(&p) {
@@ -155,6 +179,8 @@ impl Args {
             }
         }
         Ok(Settings {
+            rate_hz,
+            plant: scenario.model,
             period_ns,
             spin_ns,
             end_ns,
@@ -175,14 +201,14 @@ struct LoopReport {
 
 pub fn run(args: Args) -> Result<ExitCode> {
     let scenario = args.scenario()?;
-    let settings = args.settings()?;
+    let settings = args.settings(&scenario)?;
     let names = Names::new(&args.service_prefix)?;
     let mut params = args.model.params()?;
     params.wings = scenario.wings;
     let model = Model::new(params).map_err(|e| anyhow::anyhow!("invalid parameters: {e}"))?;
     let initial = scenario.initial_state(&model)?;
     let input0 = scenario.input(&model, 0.0, &initial);
-    let plant = build_plant(args.plant, &model, &scenario, initial, input0)?;
+    let plant = build_plant(scenario.model, &model, &scenario, initial, input0)?;
     let mut csv = match &args.csv {
         Some(path) => Some(SampleCsv::create(path)?),
         None => None,
@@ -344,8 +370,8 @@ fn summarize(args: &Args, settings: &Settings, r: &LoopReport) -> Result<ExitCod
     let s = &r.last;
     let summary = json!({
         "mode": if args.lock_step { "lock-step" } else { "clocked" },
-        "model": format!("{:?}", args.plant).to_lowercase(),
-        "rate_hz": args.rate,
+        "model": format!("{:?}", settings.plant).to_lowercase(),
+        "rate_hz": settings.rate_hz,
         "period_us": settings.period_ns as f64 / 1e3,
         "steps_per_period": args.steps_per_period,
         "dt_s": s.time / (s.step.max(1) as f64),
@@ -375,11 +401,20 @@ fn summarize(args: &Args, settings: &Settings, r: &LoopReport) -> Result<ExitCod
     if args.json {
         println!("{}", serde_json::to_string_pretty(&summary)?);
     } else {
-        println!("periods         {} at {} Hz, {} steps, simulated {:.3} s", r.stats.periods, args.rate, s.step, s.time);
-        println!("speed           {:.3} m/s", s.channel("speed").unwrap_or(f64::NAN));
+        println!(
+            "periods         {} at {} Hz, {} steps, simulated {:.3} s",
+            r.stats.periods, settings.rate_hz, s.step, s.time
+        );
+        println!(
+            "speed           {:.3} m/s",
+            s.channel("speed").unwrap_or(f64::NAN)
+        );
         println!(
             "overruns        {} ({} periods missed, {} slipped, worst {})",
-            r.overruns.overruns, r.overruns.missed_periods, r.overruns.slipped_periods, r.overruns.worst_missed
+            r.overruns.overruns,
+            r.overruns.missed_periods,
+            r.overruns.slipped_periods,
+            r.overruns.worst_missed
         );
         println!("wake latency    {wake}");
         println!("compute         {compute}");

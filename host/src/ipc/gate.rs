@@ -109,7 +109,10 @@ mod tests {
         let scen = Input::rear_torque(300.0);
         assert_eq!(g.select(10 * MS, &scen), (scen, Source::Scenario, 0));
         assert!(g.offer(&torque(1, 50.0), 20 * MS));
-        assert_eq!(g.select(21 * MS, &scen), (Input::rear_torque(50.0), Source::Client, 1));
+        assert_eq!(
+            g.select(21 * MS, &scen),
+            (Input::rear_torque(50.0), Source::Client, 1)
+        );
     }
 
     #[test]
@@ -145,7 +148,17 @@ mod tests {
         g.offer(&torque(2, f64::NAN), 160 * MS);
         assert_eq!(g.select(161 * MS, &scen).1, Source::FailSafe);
         g.offer(&torque(3, 70.0), 170 * MS);
-        assert_eq!(g.select(171 * MS, &scen), (Input { road_height: [0.0; 2], ..Input::rear_torque(70.0) }, Source::Client, 3));
+        assert_eq!(
+            g.select(171 * MS, &scen),
+            (
+                Input {
+                    road_height: [0.0; 2],
+                    ..Input::rear_torque(70.0)
+                },
+                Source::Client,
+                3
+            )
+        );
         g.select(400 * MS, &scen);
         assert_eq!(g.fail_safe_entries, 2);
     }

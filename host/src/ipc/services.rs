@@ -79,8 +79,9 @@ fn quiet_logs() {
 /// process's handler in `rt::signals` decides when to stop).
 pub fn node(name: &str) -> Result<IpcNode> {
     quiet_logs();
-    
-    let node_name = NodeName::new(name).map_err(|e| anyhow!("invalid node name `{name}`: {e:?}"))?;
+
+    let node_name =
+        NodeName::new(name).map_err(|e| anyhow!("invalid node name `{name}`: {e:?}"))?;
     NodeBuilder::new()
         .name(&node_name)
         .signal_handling_mode(SignalHandlingMode::Disabled)

@@ -99,9 +99,9 @@ impl<'q> Cycle<'q> {
         while let Ok(Some(received)) = self.ports.input.receive() {
             self.gate.offer(&received, now_ns_at_wake);
         }
-        let scenario_input = self
-            .scenario
-            .input(&self.model, self.plant.time(), self.plant.state());
+        let scenario_input =
+            self.scenario
+                .input(&self.model, self.plant.time(), self.plant.state());
         let (client_input, source, input_seq) = self.gate.select(now_ns_at_wake, &scenario_input);
         let mut flags = match source {
             Source::Scenario => 0,

@@ -115,12 +115,16 @@ mod tests {
     #[test]
     fn a_stall_is_one_overrun_of_many_periods() {
         // Period 1 ends 3.5 periods late: deadlines 2, 3, 4 have passed.
-        for (policy, run, slipped) in [(OverrunPolicy::Skip, 0, 3), (OverrunPolicy::CatchUp, 3, 0)] {
+        for (policy, run, slipped) in [(OverrunPolicy::Skip, 0, 3), (OverrunPolicy::CatchUp, 3, 0)]
+        {
             let mut p = Pacer::new(0, P, policy, 100);
             assert_eq!(p.advance(4 * P + P / 2), run);
             assert_eq!(p.deadline(), 5 * P, "next deadline is the first future one");
             let c = p.counts();
-            assert_eq!((c.overruns, c.missed_periods, c.slipped_periods), (1, 3, slipped));
+            assert_eq!(
+                (c.overruns, c.missed_periods, c.slipped_periods),
+                (1, 3, slipped)
+            );
         }
     }
 
