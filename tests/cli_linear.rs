@@ -1,27 +1,10 @@
 //! `halfcar linearize`, `modes`, `frf` and `simulate --linear`, run as a user would.
 
-use halfcar_suite::{halfcar_bin, temp_dir};
-use std::process::Command;
-
-fn halfcar(args: &[&str]) -> std::process::Output {
-    Command::new(halfcar_bin())
-        .args(args)
-        .output()
-        .expect("run halfcar")
-}
-
-fn json(out: &std::process::Output) -> serde_json::Value {
-    assert!(
-        out.status.success(),
-        "halfcar failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).expect("JSON on stdout")
-}
+use halfcar_suite::{halfcar, halfcar_json, temp_dir};
 
 #[test]
 fn modes_json_lists_ascending_frequencies_with_one_rigid_mode() {
-    let v = json(&halfcar(&["modes", "--json"]));
+    let v = halfcar_json(&["modes", "--json"]);
     let f: Vec<f64> = v["frequencies_hz"]
         .as_array()
         .unwrap()
@@ -44,12 +27,7 @@ fn modes_json_lists_ascending_frequencies_with_one_rigid_mode() {
 #[test]
 fn linearize_writes_every_matrix_with_its_shape() {
     let dir = temp_dir("linearize");
-    let v = json(&halfcar(&[
-        "linearize",
-        "--json",
-        "--out",
-        dir.to_str().unwrap(),
-    ]));
+    let v = halfcar_json(&["linearize", "--json", "--out", dir.to_str().unwrap()]);
     for (name, rows, cols) in [
         ("M", 11, 11),
         ("K", 11, 11),
@@ -140,8 +118,8 @@ fn simulate_linear_runs_the_standing_start_on_the_linear_model() {
         "--out",
         dir.to_str().unwrap(),
     ];
-    let lin = json(&halfcar(&[&args[..], &["--linear"]].concat()));
-    let nl = json(&halfcar(&args));
+    let lin = halfcar_json(&[&args[..], &["--linear"]].concat());
+    let nl = halfcar_json(&args);
     assert_eq!(lin["plant"], "linear");
     // one second in, drag and bearing friction are still small: both models
     // give nearly the same speed (rolling is exact in the linear model)

@@ -1,28 +1,11 @@
 //! The `halfcar` command line, run as a user would.
 
-use halfcar_suite::{halfcar_bin, temp_dir};
-use std::process::Command;
-
-fn halfcar(args: &[&str]) -> std::process::Output {
-    Command::new(halfcar_bin())
-        .args(args)
-        .output()
-        .expect("run halfcar")
-}
-
-fn json(out: &std::process::Output) -> serde_json::Value {
-    assert!(
-        out.status.success(),
-        "halfcar failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).expect("JSON on stdout")
-}
+use halfcar_suite::{halfcar, halfcar_json, temp_dir};
 
 #[test]
 fn standing_start_reaches_the_terminal_speed_and_writes_every_channel() {
     let dir = temp_dir("simulate");
-    let out = halfcar(&[
+    let v = halfcar_json(&[
         "simulate",
         "--json",
         "--out",
@@ -30,7 +13,6 @@ fn standing_start_reaches_the_terminal_speed_and_writes_every_channel() {
         "--record-every",
         "10",
     ]);
-    let v = json(&out);
     let t80 = v["time_to_80kmh_s"].as_f64().unwrap();
     let final_speed = v["final_speed_mps"].as_f64().unwrap();
     let terminal = v["terminal_speed_mps"].as_f64().unwrap();
@@ -69,15 +51,15 @@ fn standing_start_reaches_the_terminal_speed_and_writes_every_channel() {
 #[test]
 fn wings_slow_the_car_down_at_top_speed() {
     let dir = temp_dir("wings");
-    let plain = json(&halfcar(&[
+    let plain = halfcar_json(&[
         "simulate",
         "--json",
         "--duration",
         "20",
         "--out",
         dir.to_str().unwrap(),
-    ]));
-    let winged = json(&halfcar(&[
+    ]);
+    let winged = halfcar_json(&[
         "simulate",
         "--json",
         "--duration",
@@ -85,7 +67,7 @@ fn wings_slow_the_car_down_at_top_speed() {
         "--wings",
         "--out",
         dir.to_str().unwrap(),
-    ]));
+    ]);
     assert_eq!(winged["wings"], true);
     assert!(
         winged["terminal_speed_mps"].as_f64().unwrap()
@@ -100,15 +82,8 @@ fn wings_slow_the_car_down_at_top_speed() {
 fn integrators_agree_on_the_standing_start() {
     let dir = temp_dir("integrators");
     let d = dir.to_str().unwrap();
-    let rk4 = json(&halfcar(&[
-        "simulate",
-        "--json",
-        "--duration",
-        "4",
-        "--out",
-        d,
-    ]));
-    let euler = json(&halfcar(&[
+    let rk4 = halfcar_json(&["simulate", "--json", "--duration", "4", "--out", d]);
+    let euler = halfcar_json(&[
         "simulate",
         "--json",
         "--duration",
@@ -121,7 +96,7 @@ fn integrators_agree_on_the_standing_start() {
         "1",
         "--out",
         d,
-    ]));
+    ]);
     let a = rk4["time_to_80kmh_s"].as_f64().unwrap();
     let b = euler["time_to_80kmh_s"].as_f64().unwrap();
     assert!(
@@ -132,7 +107,7 @@ fn integrators_agree_on_the_standing_start() {
 
 #[test]
 fn equilibrium_and_inspect_emit_the_documented_keys() {
-    let v = json(&halfcar(&["equilibrium", "--json"]));
+    let v = halfcar_json(&["equilibrium", "--json"]);
     for key in [
         "q",
         "normal_forces",
@@ -150,7 +125,7 @@ fn equilibrium_and_inspect_emit_the_documented_keys() {
         .iter()
         .map(|x| x.to_string())
         .collect();
-    let inspect = json(&halfcar(&["inspect", "--json", "--q", &q.join(",")]));
+    let inspect = halfcar_json(&["inspect", "--json", "--q", &q.join(",")]);
     for key in ["mass_matrix", "forces", "qdd", "sdot", "outputs"] {
         assert!(inspect.get(key).is_some(), "missing {key}");
     }

@@ -3,19 +3,8 @@
 //! the documented order, and bad files fail with the file, key and reason.
 
 use halfcar_core::Params;
-use halfcar_suite::{halfcar_bin, temp_dir};
+use halfcar_suite::{halfcar, temp_dir};
 use std::path::Path;
-use std::process::{Command, Output};
-
-fn halfcar(args: &[&str]) -> Output {
-    let bin = halfcar_bin();
-    assert!(
-        bin.exists(),
-        "{} is missing: run `cargo build --release -p halfcar-host` (cargo test --workspace builds it)",
-        bin.display()
-    );
-    Command::new(bin).args(args).output().expect("run halfcar")
-}
 
 fn stdout_ok(args: &[&str]) -> String {
     let out = halfcar(args);

@@ -2,22 +2,8 @@
 //! real PNG files of the stated size (read from the IHDR chunk), and none
 //! with `--no-plots`.
 
-use halfcar_suite::{halfcar_bin, temp_dir};
+use halfcar_suite::{halfcar, halfcar_json, temp_dir};
 use std::path::{Path, PathBuf};
-use std::process::Command;
-
-fn halfcar_json(args: &[&str]) -> serde_json::Value {
-    let out = Command::new(halfcar_bin())
-        .args(args)
-        .output()
-        .expect("run halfcar");
-    assert!(
-        out.status.success(),
-        "halfcar {args:?} failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).expect("JSON on stdout")
-}
 
 /// Width and height of a PNG file, from its signature and IHDR chunk.
 fn png_size(path: &Path) -> (u32, u32) {
@@ -114,7 +100,7 @@ fn equilibrium_draws_its_pose_when_given_a_folder() {
 #[test]
 fn modes_and_frf_draw_every_mode_and_a_bode_plot_per_output() {
     let dir = temp_dir("plots-modes");
-    let out = halfcar_bin_output(&["modes", "--out", dir.to_str().unwrap()]);
+    let out = halfcar(&["modes", "--out", dir.to_str().unwrap()]);
     assert!(
         out.status.success(),
         "{}",
@@ -125,7 +111,7 @@ fn modes_and_frf_draw_every_mode_and_a_bode_plot_per_output() {
         assert!(w >= 800 && h >= 400, "mode {k}: {w}x{h}");
     }
     let dir = temp_dir("plots-frf");
-    let out = halfcar_bin_output(&[
+    let out = halfcar(&[
         "frf",
         "--input",
         "torque-rear",
@@ -145,11 +131,4 @@ fn modes_and_frf_draw_every_mode_and_a_bode_plot_per_output() {
         let (w, h) = png_size(&dir.join(format!("bode_torque-rear_{name}.png")));
         assert!(w >= 800 && h >= 600, "{name}: {w}x{h}");
     }
-}
-
-fn halfcar_bin_output(args: &[&str]) -> std::process::Output {
-    std::process::Command::new(halfcar_suite::halfcar_bin())
-        .args(args)
-        .output()
-        .expect("run halfcar")
 }

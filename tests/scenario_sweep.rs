@@ -3,16 +3,8 @@
 //! number of jobs, a PNG plot, clear errors, and no output on stderr when it
 //! is not a terminal (the progress bar stays hidden).
 
-use halfcar_suite::{halfcar_bin, temp_dir};
+use halfcar_suite::{halfcar, temp_dir};
 use std::path::Path;
-use std::process::{Command, Output};
-
-fn halfcar(args: &[&str]) -> Output {
-    Command::new(halfcar_bin())
-        .args(args)
-        .output()
-        .expect("run halfcar")
-}
 
 fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
     let mut r = csv::Reader::from_path(path).expect("sweep.csv");

@@ -1,7 +1,7 @@
 //! Helpers shared by the integration tests in `tests/`.
 
 use std::path::PathBuf;
-use std::process::Command;
+use std::process::{Command, Output};
 use std::sync::OnceLock;
 
 /// Path of the `halfcar` binary, built (or confirmed up to date) once per
@@ -64,4 +64,23 @@ pub fn require_tool(available: bool, tool: &str) -> bool {
     );
     eprintln!("SKIPPED: {tool} is not installed");
     false
+}
+
+/// Run the `halfcar` binary with `args`.
+pub fn halfcar(args: &[&str]) -> Output {
+    Command::new(halfcar_bin())
+        .args(args)
+        .output()
+        .expect("run halfcar")
+}
+
+/// Run `halfcar` with `args`; it must succeed and print JSON on stdout.
+pub fn halfcar_json(args: &[&str]) -> serde_json::Value {
+    let out = halfcar(args);
+    assert!(
+        out.status.success(),
+        "halfcar {args:?} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).expect("JSON on stdout")
 }

@@ -91,17 +91,21 @@ impl Contact {
             }
             ContactLaw::Unilateral => {
                 c.normal_force = if penetration > 0.0 {
-                    libm::fmax(elastic, 0.0)
+                    if elastic > 0.0 {
+                        elastic
+                    } else {
+                        0.0
+                    }
                 } else {
                     0.0
                 };
                 if c.normal_force <= 0.0 {
                     c.anchor_rate = slip_velocity + (p.k_x / p.c_x) * tread_deflection;
-                } else if libm::fabs(trial) <= p.mu * c.normal_force {
+                } else if trial.abs() <= p.mu * c.normal_force {
                     c.longitudinal_force = trial;
                     c.regime = ContactRegime::Sticking;
                 } else {
-                    c.longitudinal_force = libm::copysign(p.mu * c.normal_force, trial);
+                    c.longitudinal_force = (p.mu * c.normal_force).copysign(trial);
                     c.anchor_rate =
                         slip_velocity + (p.k_x * tread_deflection + c.longitudinal_force) / p.c_x;
                     c.regime = ContactRegime::Sliding;

@@ -313,9 +313,7 @@ impl Model {
             contacts,
         };
         let mut loads = Loads::default();
-        for element in ForceElement::ALL {
-            loads.add(element, &cx);
-        }
+        loads.add_all(&cx);
         loads.project(self, kin)
     }
 }

@@ -47,7 +47,7 @@ impl Model {
                 p.g * (p.m_l * link_com_y + p.m_w * k.hub[1] + p.m_t * q[axle.tire_height()]);
             let spring = k.psi + c.psi_pre;
             elastic += 0.5 * c.k_s * spring * spring;
-            let beyond = libm::fabs(k.psi) - p.psi_bump;
+            let beyond = k.psi.abs() - p.psi_bump;
             if beyond > 0.0 {
                 elastic += 0.5 * p.k_bump * beyond * beyond;
             }

@@ -125,119 +125,176 @@ pub(crate) fn stop_moment(k_bump: f64, psi_bump: f64, psi: f64) -> f64 {
 
 impl Loads {
     /// Add the loads of `element`.
-    #[inline(always)]
+    #[inline]
     pub fn add(&mut self, element: ForceElement, cx: &Context<'_>) {
+        match element {
+            ForceElement::Gravity => self.gravity(cx),
+            ForceElement::Suspension => self.suspension(cx),
+            ForceElement::SidewallRadial => self.sidewall_radial(cx),
+            ForceElement::SidewallTorsional => self.sidewall_torsional(cx),
+            ForceElement::ContactNormal => self.contact_normal(cx),
+            ForceElement::ContactLongitudinal => self.contact_longitudinal(cx),
+            ForceElement::Drive => self.drive(cx),
+            ForceElement::Bearing => self.bearing(cx),
+            ForceElement::Drag => self.drag(cx),
+            ForceElement::Wings => self.wings(cx),
+            ForceElement::VelocityTerms => self.velocity_terms(cx),
+        }
+    }
+
+    /// Add the loads of every element (their sum is `Q − b`).
+    #[inline(always)]
+    pub fn add_all(&mut self, cx: &Context<'_>) {
+        self.gravity(cx);
+        self.suspension(cx);
+        self.sidewall_radial(cx);
+        self.sidewall_torsional(cx);
+        self.contact_normal(cx);
+        self.contact_longitudinal(cx);
+        self.drive(cx);
+        self.bearing(cx);
+        self.drag(cx);
+        self.wings(cx);
+        self.velocity_terms(cx);
+    }
+
+    #[inline(always)]
+    fn gravity(&mut self, cx: &Context<'_>) {
+        let p = cx.model.params();
+        self.frame_force[1] -= p.m_f * p.g;
+        for a in &mut self.axles {
+            a.link_com[1] -= p.m_l * p.g;
+            a.hub[1] -= p.m_w * p.g;
+            a.tire_vertical -= p.m_t * p.g;
+        }
+    }
+
+    #[inline(always)]
+    fn suspension(&mut self, cx: &Context<'_>) {
+        let p = cx.model.params();
+        for axle in Axle::ALL {
+            let k = cx.model.axle(axle);
+            let kin = cx.kin.axle(axle);
+            let moment = k.k_s * (kin.psi + k.psi_pre)
+                + k.c_s * kin.psi_dot
+                + stop_moment(p.k_bump, p.psi_bump, kin.psi);
+            let signed = axle.compression_sign() * moment;
+            self.axles[axle.index()].link_moment -= signed;
+            self.frame_moment += signed;
+        }
+    }
+
+    #[inline(always)]
+    fn sidewall_radial(&mut self, cx: &Context<'_>) {
+        let p = cx.model.params();
+        for axle in Axle::ALL {
+            let kin = cx.kin.axle(axle);
+            let i = axle.tire_height();
+            let force = p.k_r * (kin.hub[1] - cx.q[i]) + p.c_r * (kin.hub_vel[1] - cx.qd[i]);
+            let a = &mut self.axles[axle.index()];
+            a.tire_vertical += force;
+            a.hub[1] -= force;
+        }
+    }
+
+    #[inline(always)]
+    fn sidewall_torsional(&mut self, cx: &Context<'_>) {
+        let p = cx.model.params();
+        for axle in Axle::ALL {
+            let (w, t) = (axle.wheel(), axle.tire_angle());
+            let moment = p.k_tq * (cx.q[w] - cx.q[t]) + p.c_tq * (cx.qd[w] - cx.qd[t]);
+            let a = &mut self.axles[axle.index()];
+            a.tire_moment += moment;
+            a.wheel_moment -= moment;
+        }
+    }
+
+    #[inline(always)]
+    fn contact_normal(&mut self, cx: &Context<'_>) {
+        for (a, c) in self.axles.iter_mut().zip(cx.contacts) {
+            a.tire_vertical += c.normal_force;
+        }
+    }
+
+    #[inline(always)]
+    fn contact_longitudinal(&mut self, cx: &Context<'_>) {
+        let p = cx.model.params();
+        // At the contact point x_t + r0 theta_t: the hub's x plus r0 on the belt.
+        for (a, c) in self.axles.iter_mut().zip(cx.contacts) {
+            a.hub[0] += c.longitudinal_force;
+            a.tire_moment += p.r0 * c.longitudinal_force;
+        }
+    }
+
+    #[inline(always)]
+    fn drive(&mut self, cx: &Context<'_>) {
+        for axle in Axle::ALL {
+            let torque = cx.input.torque_on(axle);
+            self.axles[axle.index()].wheel_moment -= torque;
+            self.frame_moment += torque;
+        }
+    }
+
+    #[inline(always)]
+    fn bearing(&mut self, cx: &Context<'_>) {
+        let p = cx.model.params();
+        for axle in Axle::ALL {
+            let omega = cx.qd[axle.wheel()] - cx.kin.axle(axle).beta_dot;
+            let tau = p.c_b * omega * omega * omega;
+            let a = &mut self.axles[axle.index()];
+            a.wheel_moment -= tau;
+            a.link_moment += tau;
+        }
+    }
+
+    #[inline(always)]
+    fn drag(&mut self, cx: &Context<'_>) {
         let p = cx.model.params();
         let v = cx.qd[X_F];
-        match element {
-            ForceElement::Gravity => {
-                self.frame_force[1] -= p.m_f * p.g;
-                for a in &mut self.axles {
-                    a.link_com[1] -= p.m_l * p.g;
-                    a.hub[1] -= p.m_w * p.g;
-                    a.tire_vertical -= p.m_t * p.g;
-                }
+        self.frame_force[0] -= p.c_d * v * v.abs();
+    }
+
+    #[inline(always)]
+    fn wings(&mut self, cx: &Context<'_>) {
+        let p = cx.model.params();
+        let v = cx.qd[X_F];
+        if p.wings {
+            let ahead = if v > 0.0 { v } else { 0.0 };
+            for (w, c_l, c_d) in [
+                ([p.w_f_x, p.w_f_y], p.c_l_f, p.c_d_f),
+                ([p.w_r_x, p.w_r_y], p.c_l_r, p.c_d_r),
+            ] {
+                let arm = cx.kin.frame_vector(w);
+                let force = [-c_d * v * v.abs(), -c_l * ahead * ahead];
+                self.frame_force[0] += force[0];
+                self.frame_force[1] += force[1];
+                self.frame_moment += arm[0] * force[1] - arm[1] * force[0];
             }
-            ForceElement::Suspension => {
-                for axle in Axle::ALL {
-                    let k = cx.model.axle(axle);
-                    let kin = cx.kin.axle(axle);
-                    let moment = k.k_s * (kin.psi + k.psi_pre)
-                        + k.c_s * kin.psi_dot
-                        + stop_moment(p.k_bump, p.psi_bump, kin.psi);
-                    let signed = axle.compression_sign() * moment;
-                    self.axles[axle.index()].link_moment -= signed;
-                    self.frame_moment += signed;
-                }
-            }
-            ForceElement::SidewallRadial => {
-                for axle in Axle::ALL {
-                    let kin = cx.kin.axle(axle);
-                    let i = axle.tire_height();
-                    let force =
-                        p.k_r * (kin.hub[1] - cx.q[i]) + p.c_r * (kin.hub_vel[1] - cx.qd[i]);
-                    let a = &mut self.axles[axle.index()];
-                    a.tire_vertical += force;
-                    a.hub[1] -= force;
-                }
-            }
-            ForceElement::SidewallTorsional => {
-                for axle in Axle::ALL {
-                    let (w, t) = (axle.wheel(), axle.tire_angle());
-                    let moment = p.k_tq * (cx.q[w] - cx.q[t]) + p.c_tq * (cx.qd[w] - cx.qd[t]);
-                    let a = &mut self.axles[axle.index()];
-                    a.tire_moment += moment;
-                    a.wheel_moment -= moment;
-                }
-            }
-            ForceElement::ContactNormal => {
-                for (a, c) in self.axles.iter_mut().zip(cx.contacts) {
-                    a.tire_vertical += c.normal_force;
-                }
-            }
-            ForceElement::ContactLongitudinal => {
-                // At the contact point x_t + r0 theta_t: the hub's x plus r0 on the belt.
-                for (a, c) in self.axles.iter_mut().zip(cx.contacts) {
-                    a.hub[0] += c.longitudinal_force;
-                    a.tire_moment += p.r0 * c.longitudinal_force;
-                }
-            }
-            ForceElement::Drive => {
-                for axle in Axle::ALL {
-                    let torque = cx.input.torque_on(axle);
-                    self.axles[axle.index()].wheel_moment -= torque;
-                    self.frame_moment += torque;
-                }
-            }
-            ForceElement::Bearing => {
-                for axle in Axle::ALL {
-                    let omega = cx.qd[axle.wheel()] - cx.kin.axle(axle).beta_dot;
-                    let tau = p.c_b * omega * omega * omega;
-                    let a = &mut self.axles[axle.index()];
-                    a.wheel_moment -= tau;
-                    a.link_moment += tau;
-                }
-            }
-            ForceElement::Drag => {
-                self.frame_force[0] -= p.c_d * v * libm::fabs(v);
-            }
-            ForceElement::Wings => {
-                if p.wings {
-                    let ahead = libm::fmax(v, 0.0);
-                    for (w, c_l, c_d) in [
-                        ([p.w_f_x, p.w_f_y], p.c_l_f, p.c_d_f),
-                        ([p.w_r_x, p.w_r_y], p.c_l_r, p.c_d_r),
-                    ] {
-                        let arm = cx.kin.frame_vector(w);
-                        let force = [-c_d * v * libm::fabs(v), -c_l * ahead * ahead];
-                        self.frame_force[0] += force[0];
-                        self.frame_force[1] += force[1];
-                        self.frame_moment += arm[0] * force[1] - arm[1] * force[0];
-                    }
-                }
-            }
-            ForceElement::VelocityTerms => {
-                // −m·(J̇ q̇) of each point: centripetal accelerations of the
-                // hinge about the frame centre and of the link about the hinge.
-                let w2 = cx.kin.pitch_rate * cx.kin.pitch_rate;
-                for axle in Axle::ALL {
-                    let kin = cx.kin.axle(axle);
-                    let l = cx.model.axle(axle).length;
-                    let b2 = kin.beta_dot * kin.beta_dot;
-                    let acc = |arm: f64| {
-                        [
-                            -w2 * kin.a[0] - b2 * arm * kin.e[0],
-                            -w2 * kin.a[1] - b2 * arm * kin.e[1],
-                        ]
-                    };
-                    let (link, hub) = (acc(0.5 * l), acc(l));
-                    let a = &mut self.axles[axle.index()];
-                    a.link_com[0] -= p.m_l * link[0];
-                    a.link_com[1] -= p.m_l * link[1];
-                    a.hub[0] -= (p.m_w + p.m_t) * hub[0];
-                    a.hub[1] -= p.m_w * hub[1];
-                }
-            }
+        }
+    }
+
+    #[inline(always)]
+    fn velocity_terms(&mut self, cx: &Context<'_>) {
+        let p = cx.model.params();
+        // −m·(J̇ q̇) of each point: centripetal accelerations of the
+        // hinge about the frame centre and of the link about the hinge.
+        let w2 = cx.kin.pitch_rate * cx.kin.pitch_rate;
+        for axle in Axle::ALL {
+            let kin = cx.kin.axle(axle);
+            let l = cx.model.axle(axle).length;
+            let b2 = kin.beta_dot * kin.beta_dot;
+            let acc = |arm: f64| {
+                [
+                    -w2 * kin.a[0] - b2 * arm * kin.e[0],
+                    -w2 * kin.a[1] - b2 * arm * kin.e[1],
+                ]
+            };
+            let (link, hub) = (acc(0.5 * l), acc(l));
+            let a = &mut self.axles[axle.index()];
+            a.link_com[0] -= p.m_l * link[0];
+            a.link_com[1] -= p.m_l * link[1];
+            a.hub[0] -= (p.m_w + p.m_t) * hub[0];
+            a.hub[1] -= p.m_w * hub[1];
         }
     }
 

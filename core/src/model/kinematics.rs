@@ -99,7 +99,15 @@ fn axle(
     let beta = q[axle.link()];
     let beta_dot = qd[axle.link()];
     let theta_dot = qd[THETA_F];
-    let (sb, cb) = libm::sincos(beta);
+    // sincos of the small angle from the link's neutral direction (0 or π):
+    // no argument reduction for beta_R ≈ π, and sin/cos(β) = ±sin/cos(β − β0).
+    let (sb, cb) = match axle {
+        Axle::Front => libm::sincos(beta),
+        Axle::Rear => {
+            let (s, c) = libm::sincos(beta - core::f64::consts::PI);
+            (-s, -c)
+        }
+    };
     let e = [cb, sb];
     let n = [-sb, cb];
     let l = k.length;
