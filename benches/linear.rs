@@ -25,7 +25,10 @@ fn benches(c: &mut Criterion) {
         road_height: [1e-4, 0.0],
         road_rate: [0.0; 2],
     };
-    c.bench_function("linear/step (22 states, 6 inputs, outputs + energy)", |b| {
+    c.bench_function("linear/step (22 states, 6 inputs)", |b| {
+        b.iter(|| plant.step(black_box(&input)).unwrap())
+    });
+    c.bench_function("linear/step + read outputs and energy", |b| {
         b.iter(|| {
             plant.step(black_box(&input)).unwrap();
             black_box(plant.outputs().speed)

@@ -6,6 +6,11 @@
 //! are absolute: equilibrium plus deviation; the anchors stay at the
 //! equilibrium's and the tires never slide or lift off.
 //!
+//! The outputs are computed when first asked for after a step (`outputs()`),
+//! not in `step()`: they cost about as much as the state update, and callers
+//! that step several times between reads (lock-step batches, decimated
+//! recording) need not pay for them. The result is the same either way.
+//!
 //! Energy is that of the linear model: `kinetic = ½ δq̇ᵀ M δq̇`,
 //! `gravity = V_g0 + ∇V_g·δq`, `elastic = V_e0 − ∇V_g·δq + ½ δqᵀ K δq`
 //! (the subscript 0 values are the nonlinear model's at the equilibrium), so
@@ -20,6 +25,7 @@ use crate::model::Energy;
 use crate::outputs::Outputs;
 use crate::simulator::{Plant, StepConfig, StepError};
 use crate::state::{Input, State};
+use core::cell::OnceCell;
 use nalgebra::{SMatrix, SVector};
 
 /// Largest allowed difference between an initial state's anchors and the
@@ -107,7 +113,8 @@ pub struct LinearPlant {
     point: State,
     config: StepConfig,
     state: State,
-    outputs: Outputs,
+    /// Outputs at the current state, computed on first request.
+    outputs: OnceCell<Outputs>,
     start_time: f64,
     steps: u64,
 }
@@ -150,7 +157,7 @@ impl LinearPlant {
         }
         let u0 = SVector::<f64, NU>::from(input.to_array());
         let acc0 = lin.outputs.acceleration_rows().0 * x + lin.outputs.acceleration_rows().1 * u0;
-        let mut plant = LinearPlant {
+        let plant = LinearPlant {
             kernel: Kernel::new(&ad, &bd, &lin.outputs),
             ad,
             bd,
@@ -165,11 +172,10 @@ impl LinearPlant {
             point: lin.point,
             config,
             state,
-            outputs: Outputs::default(),
+            outputs: OnceCell::new(),
             start_time: 0.0,
             steps: 0,
         };
-        plant.outputs = plant.outputs_of(&plant.z, plant.accel, 0.0, 0);
         Ok(plant)
     }
 
@@ -234,8 +240,7 @@ impl Plant for LinearPlant {
         z[..NX].copy_from_slice(&next[..NX]);
         let acc = [next[NX], next[NX + 1], next[NX + 2]];
         let steps = self.steps + 1;
-        let time = self.start_time + steps as f64 * self.config.dt;
-        self.outputs = self.outputs_of(&z, acc, time, steps);
+        self.outputs = OnceCell::new();
         for i in 0..NQ {
             self.state.q[i] = self.point.q[i] + z[i];
             self.state.qd[i] = z[NQ + i];
@@ -251,7 +256,14 @@ impl Plant for LinearPlant {
     }
 
     fn outputs(&self) -> &Outputs {
-        &self.outputs
+        self.outputs.get_or_init(|| {
+            let time = self.start_time + self.steps as f64 * self.config.dt;
+            self.outputs_of(&self.z, self.accel, time, self.steps)
+        })
+    }
+
+    fn time(&self) -> f64 {
+        self.start_time + self.steps as f64 * self.config.dt
     }
 
     fn config(&self) -> &StepConfig {
