@@ -72,6 +72,10 @@ pub struct Args {
     /// Do not lock memory (mlockall) or prefault the stack.
     #[arg(long)]
     pub no_mlock: bool,
+    /// Do not hold /dev/cpu_dma_latency at 0 µs (which keeps the CPUs out of
+    /// deep idle states during the run, as cyclictest does).
+    #[arg(long)]
+    pub no_dma_latency: bool,
     /// Prefix of the iceoryx2 service names (`<prefix>/state`, …).
     #[arg(long, default_value = services::DEFAULT_PREFIX)]
     pub service_prefix: String,
@@ -222,6 +226,12 @@ pub fn run(args: Args) -> Result<ExitCode> {
     let gate = InputGate::new(scenario.step.limits, settings.input_timeout_ns);
     let log_every_step = csv.is_some();
 
+    // Held for the whole run: the PM QoS request ends when the file closes.
+    let _dma_latency = if args.no_dma_latency || args.lock_step {
+        None
+    } else {
+        sched::hold_cpu_dma_latency(0).map_err(|w| eprintln!("halfcar: warning: {w}")).ok()
+    };
     let report = std::thread::scope(|scope| -> Result<LoopReport> {
         let rt = std::thread::Builder::new()
             .name("halfcar-rt".into())

@@ -69,6 +69,20 @@ pub fn prefault_stack(bytes: usize) {
     touch(bytes);
 }
 
+/// Ask the kernel's PM QoS for at most `us` µs of CPU wake-up latency
+/// (`/dev/cpu_dma_latency`), which keeps the CPUs out of deep idle states:
+/// the request holds while the returned file stays open (as cyclictest does).
+pub fn hold_cpu_dma_latency(us: i32) -> Result<std::fs::File, String> {
+    use std::io::Write;
+    let mut file = std::fs::OpenOptions::new()
+        .write(true)
+        .open("/dev/cpu_dma_latency")
+        .map_err(|e| format!("cannot open /dev/cpu_dma_latency ({e}); CPU idle states may add wake-up latency"))?;
+    file.write_all(&us.to_ne_bytes())
+        .map_err(|e| format!("cannot write /dev/cpu_dma_latency ({e}); CPU idle states may add wake-up latency"))?;
+    Ok(file)
+}
+
 /// Apply `priority` (if any), `cpu` (if any) and memory locking to the
 /// calling thread; return one warning per step that failed.
 pub fn make_realtime(priority: Option<i32>, cpu: Option<usize>, lock: bool) -> Vec<String> {
