@@ -4,11 +4,15 @@
 //!
 //! Guarantees: `step` never allocates, never panics and never reads a clock.
 //! If it returns `Err`, the state, time and outputs are exactly as before.
+//! Outputs are assembled when first asked for after a step (from the
+//! evaluation the step already made), so callers that read them only every
+//! few steps do not pay for the rest.
 
 use crate::integrator::{advance_by, Integrator, Rate};
 use crate::model::{ContactLaw, DynamicsError, Evaluation, Model};
 use crate::outputs::Outputs;
 use crate::state::{Input, InputError, InputLimits, State};
+use core::cell::OnceCell;
 use core::fmt;
 
 /// Step settings.
@@ -127,7 +131,8 @@ pub struct Simulator {
     /// scratch for the next one: double-buffered, so a step copies neither.
     evals: [Evaluation; 2],
     current: usize,
-    outputs: Outputs,
+    /// Outputs at `state`, assembled on first request.
+    outputs: OnceCell<Outputs>,
 }
 
 impl Simulator {
@@ -144,7 +149,6 @@ impl Simulator {
         }
         input.check(&config.limits).map_err(StepError::Input)?;
         let eval = model.evaluate(&state, &input, ContactLaw::Unilateral)?;
-        let outputs = Outputs::new(&model, &state, &eval, 0.0, 0);
         Ok(Simulator {
             model,
             config,
@@ -154,7 +158,7 @@ impl Simulator {
             last_input: input,
             evals: [eval, eval],
             current: 0,
-            outputs,
+            outputs: OnceCell::new(),
         })
     }
 
@@ -178,7 +182,6 @@ impl Simulator {
             start_time: time,
             ..fresh
         };
-        self.outputs.time = time;
         Ok(())
     }
 
@@ -216,12 +219,10 @@ impl Plant for Simulator {
             ContactLaw::Unilateral,
             &mut self.evals[scratch],
         )?;
-        let steps = self.steps + 1;
-        let time = self.start_time + steps as f64 * self.config.dt;
-        self.outputs = Outputs::new(&self.model, &next, &self.evals[scratch], time, steps);
+        self.outputs = OnceCell::new();
         self.current = scratch;
         self.state = next;
-        self.steps = steps;
+        self.steps += 1;
         self.last_input = *input;
         Ok(())
     }
@@ -231,7 +232,19 @@ impl Plant for Simulator {
     }
 
     fn outputs(&self) -> &Outputs {
-        &self.outputs
+        self.outputs.get_or_init(|| {
+            Outputs::new(
+                &self.model,
+                &self.state,
+                &self.evals[self.current],
+                self.time(),
+                self.steps,
+            )
+        })
+    }
+
+    fn time(&self) -> f64 {
+        self.start_time + self.steps as f64 * self.config.dt
     }
 
     fn config(&self) -> &StepConfig {

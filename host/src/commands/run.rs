@@ -230,7 +230,9 @@ pub fn run(args: Args) -> Result<ExitCode> {
     let _dma_latency = if args.no_dma_latency || args.lock_step {
         None
     } else {
-        sched::hold_cpu_dma_latency(0).map_err(|w| eprintln!("halfcar: warning: {w}")).ok()
+        sched::hold_cpu_dma_latency(0)
+            .map_err(|w| eprintln!("halfcar: warning: {w}"))
+            .ok()
     };
     let report = std::thread::scope(|scope| -> Result<LoopReport> {
         let rt = std::thread::Builder::new()

@@ -77,9 +77,14 @@ pub fn hold_cpu_dma_latency(us: i32) -> Result<std::fs::File, String> {
     let mut file = std::fs::OpenOptions::new()
         .write(true)
         .open("/dev/cpu_dma_latency")
-        .map_err(|e| format!("cannot open /dev/cpu_dma_latency ({e}); CPU idle states may add wake-up latency"))?;
-    file.write_all(&us.to_ne_bytes())
-        .map_err(|e| format!("cannot write /dev/cpu_dma_latency ({e}); CPU idle states may add wake-up latency"))?;
+        .map_err(|e| {
+            format!(
+                "cannot open /dev/cpu_dma_latency ({e}); CPU idle states may add wake-up latency"
+            )
+        })?;
+    file.write_all(&us.to_ne_bytes()).map_err(|e| {
+        format!("cannot write /dev/cpu_dma_latency ({e}); CPU idle states may add wake-up latency")
+    })?;
     Ok(file)
 }
 
