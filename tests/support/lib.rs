@@ -6,7 +6,7 @@ use std::sync::OnceLock;
 
 /// Path of the `halfcar` binary, built (or confirmed up to date) once per
 /// test process with the same profile as the tests. Cargo does not build
-/// another package's binaries for integration tests, so we ask it here.
+/// another package's binaries for a package's integration tests, so we ask it here.
 pub fn halfcar_bin() -> PathBuf {
     static BIN: OnceLock<PathBuf> = OnceLock::new();
     BIN.get_or_init(|| {
@@ -20,7 +20,10 @@ pub fn halfcar_bin() -> PathBuf {
         let release = profile_dir.file_name().is_some_and(|n| n == "release");
         let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
         let mut cmd = Command::new(cargo);
-        cmd.args(["build", "--quiet", "-p", "halfcar-host", "--bin", "halfcar"]);
+        // `--workspace --bins --examples` resolves features with the dev-dependencies,
+        // like `cargo test --workspace`, so after that command this is a no-op; a plain
+        // `-p halfcar-host` build would rebuild the host with other features.
+        cmd.args(["build", "--quiet", "--workspace", "--bins", "--examples"]);
         if release {
             cmd.arg("--release");
         }
