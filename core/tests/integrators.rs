@@ -53,14 +53,7 @@ fn rk4_conserves_energy_with_dissipation_off() {
     let model = Model::new(conservative_params()).unwrap();
     let state = kicked(&model);
     let (e, _) = run(model, Integrator::Rk4, 1e-4, state, 2.0);
-    let kinetic0 = model
-        .energy(
-            &state,
-            &model
-                .evaluate(&state, &Input::default(), ContactLaw::Unilateral)
-                .unwrap(),
-        )
-        .kinetic;
+    let kinetic0 = kinetic(&model, &state);
     let drift = e.iter().map(|v| (v - e[0]).abs()).fold(0.0, f64::max);
     println!("RK4 dt = 0.1 ms, 2 s: max |E - E0| = {drift:.3e} J of kinetic {kinetic0:.1} J ({:.2e} relative)", drift / kinetic0);
     assert!(drift / kinetic0 < 1e-7, "RK4 energy drift {drift} J");
@@ -71,14 +64,7 @@ fn semi_implicit_euler_energy_error_stays_bounded() {
     let model = Model::new(conservative_params()).unwrap();
     let state = kicked(&model);
     let (e, _) = run(model, Integrator::SemiImplicitEuler, 1e-4, state, 4.0);
-    let kinetic0 = model
-        .energy(
-            &state,
-            &model
-                .evaluate(&state, &Input::default(), ContactLaw::Unilateral)
-                .unwrap(),
-        )
-        .kinetic;
+    let kinetic0 = kinetic(&model, &state);
     let half = e.len() / 2;
     let err = |s: &[f64]| s.iter().map(|v| (v - e[0]).abs()).fold(0.0, f64::max);
     let (first, second) = (err(&e[..half]), err(&e[half..]));

@@ -40,6 +40,14 @@ pub fn potential(model: &Model, state: &State) -> f64 {
     e.gravity + e.elastic
 }
 
+/// Kinetic energy `½ q̇ᵀ M q̇` [J].
+pub fn kinetic(model: &Model, state: &State) -> f64 {
+    let eval = model
+        .evaluate(state, &Input::default(), ContactLaw::Unilateral)
+        .unwrap();
+    model.energy(state, &eval).kinetic
+}
+
 /// Total mechanical energy [J].
 pub fn energy(model: &Model, state: &State) -> f64 {
     let eval = model

@@ -19,7 +19,7 @@ use crate::rt::stats::Summary;
 use crate::rt::{sched, signals};
 use crate::scenario::Scenario;
 use anyhow::{bail, Context, Result};
-use halfcar_core::{Integrator, Model};
+use halfcar_core::Model;
 use serde_json::json;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -128,13 +128,8 @@ impl Args {
             s.step.substeps = n;
         }
         if let Some(name) = &self.integrator {
-            s.step.integrator = Integrator::from_name(name).ok_or_else(|| {
-                let names: Vec<_> = Integrator::ALL.iter().map(|i| i.name()).collect();
-                anyhow::anyhow!(
-                    "unknown integrator `{name}` (choose one of {})",
-                    names.join(", ")
-                )
-            })?;
+            s.step.integrator =
+                crate::scenario::file::integrator_from_name(name).map_err(anyhow::Error::msg)?;
         }
         if let Some(kind) = self.plant {
             s.model = kind;
