@@ -42,6 +42,12 @@ pub const COORD_NAMES: [&str; NQ] = [
 pub const COORD_UNITS: [&str; NQ] = [
     "rad", "m", "m", "rad", "rad", "rad", "rad", "m", "m", "rad", "rad",
 ];
+/// Units of the generalized velocities, in order.
+pub const COORD_RATE_UNITS: [&str; NQ] = [
+    "rad/s", "m/s", "m/s", "rad/s", "rad/s", "rad/s", "rad/s", "m/s", "m/s", "rad/s", "rad/s",
+];
+/// Names of the tire contact anchors, in order.
+pub const ANCHOR_NAMES: [&str; NS] = ["s_F", "s_R"];
 /// Names of the inputs, in order.
 pub const INPUT_NAMES: [&str; NU] = ["T_F", "T_R", "eta_F", "eta_R", "eta_dot_F", "eta_dot_R"];
 /// Units of the inputs, in order.

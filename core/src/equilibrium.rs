@@ -131,6 +131,15 @@ fn unknown_to_coord(i: usize) -> usize {
 }
 
 impl Model {
+    /// The static equilibrium found from `initial_position()` with the
+    /// default options: the start of every standard run and the point every
+    /// linearization is made at.
+    pub fn static_equilibrium(&self) -> Result<Equilibrium, EquilibriumError> {
+        self.equilibrium(&initial_position(), &EquilibriumOptions::default())
+    }
+}
+
+impl Model {
     /// Static generalized force `Q − b` at rest (`q̇ = 0`, `u = 0`) with the
     /// contact held closed and sticking.
     pub fn static_force(&self, q: &[f64; NQ], s: &[f64; 2]) -> [f64; NQ] {

@@ -37,6 +37,8 @@ pub mod modal;
 pub mod model;
 pub mod outputs;
 pub mod params;
+pub mod plant;
+pub mod record;
 pub mod simulator;
 pub mod state;
 
@@ -45,10 +47,11 @@ pub use equilibrium::{Equilibrium, EquilibriumError, EquilibriumOptions, Stabili
 pub use integrator::Integrator;
 pub use linear::{LinearPlant, Linearization, LinearizeError};
 pub use model::{
-    Contact, ContactLaw, ContactRegime, DynamicsError, Energy, Evaluation, ForceElement,
-    MassMatrix, Model,
+    BodyPoints, Contact, ContactLaw, ContactRegime, DynamicsError, Energy, Evaluation,
+    ForceElement, MassMatrix, Model,
 };
 pub use outputs::{Channel, Outputs, N_CHANNELS};
 pub use params::{ParamError, Params};
+pub use plant::{AnyPlant, PlantError, PlantKind};
 pub use simulator::{Plant, Simulator, StepConfig, StepError};
 pub use state::{Input, InputError, InputErrorKind, InputLimits, State};

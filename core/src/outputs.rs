@@ -52,6 +52,27 @@ const fn ch(name: &'static str, unit: &'static str) -> Channel {
     Channel { name, unit }
 }
 
+/// Index of `name` in `Outputs::CHANNELS`, at compile time (a name that is
+/// not there fails the build).
+pub(crate) const fn channel_index_const(name: &str) -> usize {
+    let mut i = 0;
+    while i < N_CHANNELS {
+        let a = Outputs::CHANNELS[i].name.as_bytes();
+        let b = name.as_bytes();
+        if a.len() == b.len() {
+            let mut j = 0;
+            while j < a.len() && a[j] == b[j] {
+                j += 1;
+            }
+            if j == a.len() {
+                return i;
+            }
+        }
+        i += 1;
+    }
+    panic!("no such output channel")
+}
+
 /// Number of output channels.
 pub const N_CHANNELS: usize = 26;
 
@@ -85,6 +106,11 @@ impl Outputs {
         ch("energy_total", "J"),
         ch("pitch", "rad"),
     ];
+
+    /// Index of the channel `name` in `CHANNELS`.
+    pub fn channel_index(name: &str) -> Option<usize> {
+        Outputs::CHANNELS.iter().position(|c| c.name == name)
+    }
 
     /// Every channel as a number (flags as 0/1), in `CHANNELS` order.
     pub fn values(&self, state: &State) -> [f64; N_CHANNELS] {

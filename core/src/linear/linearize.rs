@@ -21,33 +21,56 @@ use nalgebra::{SMatrix, SVector};
 /// Number of linear output channels.
 pub const NY: usize = 19;
 
-const fn ch(name: &'static str, unit: &'static str) -> Channel {
-    Channel { name, unit }
-}
+/// Rows of `C` (and `y`) that are channels of `Outputs::CHANNELS`, by index
+/// into that table; the one row after them is `heave` (`y_f`). The
+/// linearized model has no time, step, sliding flags or energy channels.
+pub const OUTPUT_ROWS: [usize; NY - 1] = {
+    let names = [
+        "speed",
+        "accel_x",
+        "accel_y",
+        "pitch_accel",
+        "pitch_rate",
+        "wheel_speed_F",
+        "wheel_speed_R",
+        "wheel_surface_speed_F",
+        "wheel_surface_speed_R",
+        "psi_F",
+        "psi_R",
+        "travel_F",
+        "travel_R",
+        "normal_force_F",
+        "normal_force_R",
+        "long_force_F",
+        "long_force_R",
+        "pitch",
+    ];
+    let mut rows = [0; NY - 1];
+    let mut i = 0;
+    while i < NY - 1 {
+        rows[i] = crate::outputs::channel_index_const(names[i]);
+        i += 1;
+    }
+    rows
+};
 
-/// Output channels of the linear model, in the row order of `C`. Names
-/// match `Outputs::CHANNELS` where the channel exists there; `heave` is `y_f`.
-pub const CHANNELS: [Channel; NY] = [
-    ch("speed", "m/s"),
-    ch("accel_x", "m/s^2"),
-    ch("accel_y", "m/s^2"),
-    ch("pitch_accel", "rad/s^2"),
-    ch("pitch_rate", "rad/s"),
-    ch("wheel_speed_F", "rad/s"),
-    ch("wheel_speed_R", "rad/s"),
-    ch("wheel_surface_speed_F", "m/s"),
-    ch("wheel_surface_speed_R", "m/s"),
-    ch("psi_F", "rad"),
-    ch("psi_R", "rad"),
-    ch("travel_F", "m"),
-    ch("travel_R", "m"),
-    ch("normal_force_F", "N"),
-    ch("normal_force_R", "N"),
-    ch("long_force_F", "N"),
-    ch("long_force_R", "N"),
-    ch("pitch", "rad"),
-    ch("heave", "m"),
-];
+/// The last row of `C`: frame heave `y_f` [m].
+pub const HEAVE: Channel = Channel {
+    name: "heave",
+    unit: "m",
+};
+
+/// Output channels of the linear model, in the row order of `C`: the
+/// channels of `OUTPUT_ROWS`, then `HEAVE`.
+pub const CHANNELS: [Channel; NY] = {
+    let mut out = [HEAVE; NY];
+    let mut i = 0;
+    while i < NY - 1 {
+        out[i] = crate::outputs::Outputs::CHANNELS[OUTPUT_ROWS[i]];
+        i += 1;
+    }
+    out
+};
 
 /// Row of a channel in `C` (and `y`), by name.
 pub fn channel_index(name: &str) -> Option<usize> {
@@ -66,6 +89,8 @@ pub enum LinearizeError {
     Dynamics(DynamicsError),
     /// A finite-difference derivative came out non-finite.
     NonFiniteDerivative,
+    /// No static equilibrium to linearize at.
+    NoEquilibrium(crate::EquilibriumError),
 }
 
 impl core::fmt::Display for LinearizeError {
@@ -79,6 +104,7 @@ impl core::fmt::Display for LinearizeError {
             }
             LinearizeError::Dynamics(e) => write!(f, "cannot evaluate the model: {e}"),
             LinearizeError::NonFiniteDerivative => f.write_str("a derivative is not finite"),
+            LinearizeError::NoEquilibrium(e) => write!(f, "no static equilibrium: {e}"),
         }
     }
 }
@@ -213,6 +239,14 @@ pub struct Linearization {
 const H_VELOCITY: f64 = 1e-6;
 
 impl Model {
+    /// Linearize at the static equilibrium (`Model::static_equilibrium`).
+    pub fn linearize_at_equilibrium(&self) -> Result<Linearization, LinearizeError> {
+        let eq = self
+            .static_equilibrium()
+            .map_err(LinearizeError::NoEquilibrium)?;
+        self.linearize(&eq.state)
+    }
+
     /// Linearize at `point` (normally the static equilibrium): `q̇` must be 0.
     pub fn linearize(&self, point: &State) -> Result<Linearization, LinearizeError> {
         if let Some(i) = point.first_non_finite() {
@@ -332,28 +366,14 @@ impl Model {
             let vm = self.energy(&sm, &self.evaluate(&sm, &zero, law)?).gravity;
             *g = (vp - vm) / (2.0 * h);
         }
-        let out = crate::Outputs::new(self, point, &unilateral, 0.0, 0);
-        let y0 = [
-            out.speed,
-            out.accel[0],
-            out.accel[1],
-            out.pitch_accel,
-            out.pitch_rate,
-            out.wheel_speed[0],
-            out.wheel_speed[1],
-            out.wheel_surface_speed[0],
-            out.wheel_surface_speed[1],
-            out.suspension_angle[0],
-            out.suspension_angle[1],
-            out.suspension_travel[0],
-            out.suspension_travel[1],
-            out.normal_force[0],
-            out.normal_force[1],
-            out.longitudinal_force[0],
-            out.longitudinal_force[1],
-            point.q[THETA_F],
-            point.q[Y_F],
-        ];
+        let values = crate::Outputs::new(self, point, &unilateral, 0.0, 0).values(point);
+        let y0: [f64; NY] = core::array::from_fn(|i| {
+            if i < NY - 1 {
+                values[OUTPUT_ROWS[i]]
+            } else {
+                point.q[Y_F]
+            }
+        });
         Ok(Linearization {
             point: *point,
             y0,

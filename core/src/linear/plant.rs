@@ -95,6 +95,21 @@ fn by_column(m: &SMatrix<f64, NQ, NQ>) -> [[f64; 12]; NQ] {
     core::array::from_fn(|j| core::array::from_fn(|i| if i < NQ { sym[(i, j)] } else { 0.0 }))
 }
 
+/// Refuse a state whose anchors differ from the equilibrium's.
+fn check_anchors(state: &State, point: &State) -> Result<(), StepError> {
+    if state
+        .s
+        .iter()
+        .zip(&point.s)
+        .any(|(a, b)| libm::fabs(a - b) > ANCHOR_TOLERANCE)
+    {
+        return Err(StepError::Config(
+            "the linear model holds the tire anchors at the equilibrium: the initial anchors must equal them",
+        ));
+    }
+    Ok(())
+}
+
 /// The linearized model advanced by exact zero-order-hold steps.
 #[derive(Clone, Debug)]
 pub struct LinearPlant {
@@ -133,39 +148,19 @@ impl LinearPlant {
         if let Some(i) = state.first_non_finite() {
             return Err(StepError::NonFiniteState(i));
         }
-        if state
-            .s
-            .iter()
-            .zip(&lin.point.s)
-            .any(|(a, b)| libm::fabs(a - b) > ANCHOR_TOLERANCE)
-        {
-            return Err(StepError::Config(
-                "the linear model holds the tire anchors at the equilibrium: the initial anchors must equal them",
-            ));
-        }
+        check_anchors(&state, &lin.point)?;
         input.check(&config.limits).map_err(StepError::Input)?;
         let (ad, bd) = zero_order_hold(&lin.a, &lin.b, config.dt)
             .map_err(|_| StepError::Config("cannot discretize the linear model"))?;
-        let x = lin.deviation(&state);
-        let mut z = [0.0; COLS];
-        for (i, v) in z.iter_mut().enumerate() {
-            *v = if i < NX {
-                x[i]
-            } else {
-                input.to_array()[i - NX]
-            };
-        }
-        let u0 = SVector::<f64, NU>::from(input.to_array());
-        let acc0 = lin.outputs.acceleration_rows().0 * x + lin.outputs.acceleration_rows().1 * u0;
-        let plant = LinearPlant {
+        let mut plant = LinearPlant {
             kernel: Kernel::new(&ad, &bd, &lin.outputs),
             ad,
             bd,
             mass_cols: by_column(&lin.mass),
             stiffness_cols: by_column(&lin.stiffness),
             gravity: lin.gravity_gradient,
-            z,
-            accel: [acc0[0], acc0[1], acc0[2]],
+            z: [0.0; COLS],
+            accel: [0.0; 3],
             map: lin.outputs,
             y0: lin.y0,
             energy0: lin.energy0,
@@ -176,7 +171,45 @@ impl LinearPlant {
             start_time: 0.0,
             steps: 0,
         };
+        plant.start(state, input, 0.0);
         Ok(plant)
+    }
+
+    /// Restart at the absolute `state` with `input` in effect, the clock at
+    /// `time` [s]. `state.s` must equal the equilibrium's anchors. On `Err`
+    /// nothing changes.
+    pub fn reset(&mut self, state: State, input: Input, time: f64) -> Result<(), StepError> {
+        if let Some(i) = state.first_non_finite() {
+            return Err(StepError::NonFiniteState(i));
+        }
+        if !time.is_finite() {
+            return Err(StepError::Config("time must be finite"));
+        }
+        check_anchors(&state, &self.point)?;
+        input.check(&self.config.limits).map_err(StepError::Input)?;
+        self.start(state, input, time);
+        Ok(())
+    }
+
+    /// Set the deviation, input and clock from a checked `state`.
+    fn start(&mut self, state: State, input: Input, time: f64) {
+        let x: [f64; NX] = core::array::from_fn(|i| {
+            if i < NQ {
+                state.q[i] - self.point.q[i]
+            } else {
+                state.qd[i - NQ]
+            }
+        });
+        let u = input.to_array();
+        self.z[..NX].copy_from_slice(&x);
+        self.z[NX..].copy_from_slice(&u);
+        let (ax, au) = self.map.acceleration_rows();
+        let acc = ax * SVector::<f64, NX>::from(x) + au * SVector::<f64, NU>::from(u);
+        self.accel = [acc[0], acc[1], acc[2]];
+        self.state = state;
+        self.outputs = OnceCell::new();
+        self.start_time = time;
+        self.steps = 0;
     }
 
     /// The deviation `x = (δq, δq̇)` from the equilibrium.

@@ -4,19 +4,22 @@
 //! The evaluation is staged like MuJoCo's `mj_forward`: position and velocity
 //! kinematics (`kinematics`), the tire contacts (`contact`), the applied
 //! loads of each force element (`forces`), then the mass matrix and the
-//! accelerations (`dynamics`). `energy` and `outputs` read the same stages.
+//! accelerations (`dynamics`). `energy`, `outputs` and `points` (where the
+//! bodies are, for drawings) read the same stages.
 
 mod contact;
 mod dynamics;
 mod energy;
 mod forces;
 mod kinematics;
+mod points;
 
 pub use contact::{Contact, ContactLaw, ContactRegime};
 pub use dynamics::{DynamicsError, Evaluation, MassMatrix};
 pub use energy::Energy;
 pub use forces::ForceElement;
 pub(crate) use kinematics::Kinematics;
+pub use points::BodyPoints;
 
 use crate::coords::{Axle, NQ, NS};
 use crate::params::{ParamError, Params};
