@@ -10,9 +10,10 @@ use halfcar_core::{equilibrium, modal, Input, LinearPlant, Plant, StepConfig};
 use std::hint::black_box;
 
 fn benches(c: &mut Criterion) {
-    let model = halfcar_host::commands::common::ModelArgs::from_env()
-        .model()
-        .expect("parameter file");
+    let model = halfcar_sim::Sources::from_env()
+        .load()
+        .expect("parameter file")
+        .model;
     let eq = model
         .equilibrium(&equilibrium::initial_position(), &Default::default())
         .unwrap();

@@ -19,7 +19,7 @@ DURATION=${DURATION:-30}
 LOCKSTEP_STEPS=${LOCKSTEP_STEPS:-200000}
 OUT=${OUT:-target/timing}
 mkdir -p "$OUT"
-cargo build --release -q -p halfcar-host
+cargo build --release -q -p halfcar
 B=target/release/halfcar
 command -v cyclictest >/dev/null || { echo "cyclictest missing: apt-get install rt-tests" >&2; exit 1; }
 

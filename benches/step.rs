@@ -8,17 +8,15 @@
 
 use criterion::{criterion_group, Criterion, Throughput};
 use halfcar_core::{ContactLaw, Integrator, Model, Plant, Simulator, State, StepConfig};
-use halfcar_host::commands::common::ModelArgs;
-use halfcar_host::scenario::Scenario;
+use halfcar_sim::{Scenario, Sources};
 use std::hint::black_box;
 use std::time::Instant;
 
 fn setup() -> (Model, State, Scenario) {
-    let (scenario, mut params) = ModelArgs::from_env()
-        .resolve()
+    let setup = Sources::from_env()
+        .load()
         .expect("parameter/scenario files");
-    params.wings = scenario.wings;
-    let model = Model::new(params).expect("valid parameters");
+    let (model, scenario) = (setup.model, setup.scenario);
     let start = scenario.initial_state(&model).expect("initial state");
     (model, start, scenario)
 }

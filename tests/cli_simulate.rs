@@ -178,3 +178,93 @@ fn bad_arguments_fail_with_a_reason() {
         );
     }
 }
+
+/// A killed run leaves no file that looks complete: the CSV streams into a
+/// hidden staging folder and appears only when the run ends; the previous
+/// run's files are gone as soon as the next run starts; the next run in the
+/// folder removes the killed one's staging folder.
+#[test]
+fn a_killed_run_leaves_no_complete_looking_file() {
+    use std::time::{Duration, Instant};
+    let dir = temp_dir("killed");
+    let out = dir.to_str().unwrap();
+    let short = ["simulate", "--duration", "0.2", "--no-plots", "--out", out];
+    assert!(halfcar(&short).status.success());
+    assert!(dir.join("simulate.csv").exists());
+
+    let mut child = std::process::Command::new(halfcar_suite::halfcar_bin())
+        .args(["simulate", "--duration", "3600", "--record-every", "50"])
+        .args(["--no-plots", "--out", out])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    // Wait (bounded) until rows stream into the staging folder.
+    let start = Instant::now();
+    let staged = loop {
+        let found = std::fs::read_dir(&dir).unwrap().flatten().find_map(|e| {
+            let csv = e
+                .path()
+                .join(".simulate.csv.partial-".to_string() + &child.id().to_string());
+            let name = e.file_name().into_string().unwrap_or_default();
+            (name.starts_with(".partial-")
+                && std::fs::metadata(&csv).is_ok_and(|m| m.len() > 100_000))
+            .then_some(csv)
+        });
+        if let Some(csv) = found {
+            break csv;
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "no rows streamed"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    assert!(
+        !dir.join("simulate.csv").exists(),
+        "the previous run's CSV is still there while another run writes"
+    );
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert!(
+        !dir.join("simulate.csv").exists(),
+        "a killed run left simulate.csv"
+    );
+    assert!(
+        staged.exists(),
+        "the partial rows stay in the hidden staging folder"
+    );
+
+    // The next run cleans up and writes a whole file.
+    assert!(halfcar(&short).status.success());
+    let csv = std::fs::read_to_string(dir.join("simulate.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 201, "header + 201 rows");
+    let hidden: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .flatten()
+        .filter(|e| e.file_name().to_string_lossy().starts_with(".partial-"))
+        .collect();
+    assert!(hidden.is_empty(), "stale staging folders: {hidden:?}");
+}
+
+/// A run that fails leaves neither its own partial files nor the previous
+/// run's (which would look like its own).
+#[test]
+fn a_failed_run_leaves_no_files() {
+    let dir = temp_dir("failed");
+    let out = dir.to_str().unwrap();
+    assert!(halfcar(&["simulate", "--duration", "0.2", "--out", out])
+        .status
+        .success());
+    assert!(dir.join("simulate.csv").exists() && dir.join("speed.png").exists());
+    // A step this large diverges (the run is refused part-way).
+    let failed = halfcar(&["simulate", "--dt", "0.01", "--duration", "2", "--out", out]);
+    assert!(!failed.status.success(), "a diverging run must fail");
+    let left: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| !n.starts_with(".halfcar-outputs"))
+        .collect();
+    assert!(left.is_empty(), "left behind: {left:?}");
+}

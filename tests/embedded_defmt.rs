@@ -3,9 +3,7 @@
 //! nested cargo build of its own: the `defmt` feature cannot join the
 //! workspace's feature set (its symbols break the cdylibs' link).
 
-mod external;
-
-use external::{cargo, check, root, run_with_timeout};
+use halfcar_suite::tools::{cargo, check, root, run_with_timeout};
 use std::time::Duration;
 
 #[test]

@@ -7,13 +7,11 @@
 //! Each firmware is built once per test run (release, into
 //! firmware/target/<cpu>, cargo's cache makes a rebuild cheap).
 
-mod external;
-
 #[path = "../firmware/src/run.rs"]
 #[allow(dead_code)]
 mod run;
 
-use external::{cargo, check, missing, root, run_with_timeout, runs};
+use halfcar_suite::tools::{cargo, check, root, run_with_timeout};
 use std::collections::HashMap;
 use std::path::PathBuf;
 use std::sync::OnceLock;
@@ -73,31 +71,15 @@ impl Report {
     }
 }
 
-fn tools_present() -> bool {
-    if !runs("qemu-system-arm", &["--version"]) {
-        return missing("qemu-system-arm not installed (Debian package qemu-system-arm)");
-    }
-    let rustup = std::process::Command::new("rustup")
-        .args(["target", "list", "--installed"])
-        .output();
-    if let Ok(out) = rustup {
-        if out.status.success() && !String::from_utf8_lossy(&out.stdout).contains(TARGET) {
-            return missing("rust target thumbv7em-none-eabihf not installed (rustup target add)");
-        }
-    }
-    true
-}
-
 /// Build the firmware for `cpu` and run it on QEMU (once per test run).
-fn firmware(cpu: Cpu) -> Option<&'static Report> {
-    static M4: OnceLock<Option<Report>> = OnceLock::new();
-    static M7: OnceLock<Option<Report>> = OnceLock::new();
+fn firmware(cpu: Cpu) -> &'static Report {
+    static M4: OnceLock<Report> = OnceLock::new();
+    static M7: OnceLock<Report> = OnceLock::new();
     let cell = match cpu {
         Cpu::CortexM4 => &M4,
         Cpu::CortexM7 => &M7,
     };
-    cell.get_or_init(|| tools_present().then(|| build_and_run(cpu)))
-        .as_ref()
+    cell.get_or_init(|| build_and_run(cpu))
 }
 
 fn build_and_run(cpu: Cpu) -> Report {
@@ -152,7 +134,7 @@ fn host() -> &'static (halfcar_core::State, u64) {
 }
 
 fn assert_bit_identical(cpu: Cpu) {
-    let Some(report) = firmware(cpu) else { return };
+    let report = firmware(cpu);
     let (state, checksum) = host();
     assert_eq!(report.number("steps"), u64::from(run::STEPS));
     let mut differ = Vec::new();
@@ -195,11 +177,19 @@ fn host_run_is_a_real_standing_start() {
 }
 
 #[test]
+#[cfg_attr(
+    not(has_qemu),
+    ignore = "needs qemu-system-arm and the thumbv7em-none-eabihf target: bash .ci/setup.d/30-embedded.sh"
+)]
 fn cortex_m7_hardware_f64_equals_host_bit_for_bit() {
     assert_bit_identical(Cpu::CortexM7);
 }
 
 #[test]
+#[cfg_attr(
+    not(has_qemu),
+    ignore = "needs qemu-system-arm and the thumbv7em-none-eabihf target: bash .ci/setup.d/30-embedded.sh"
+)]
 fn cortex_m4_software_f64_equals_host_bit_for_bit() {
     assert_bit_identical(Cpu::CortexM4);
 }
@@ -215,9 +205,13 @@ fn flash_sections(elf: &PathBuf) -> (u64, u64) {
 }
 
 #[test]
+#[cfg_attr(
+    not(has_qemu),
+    ignore = "needs qemu-system-arm and the thumbv7em-none-eabihf target: bash .ci/setup.d/30-embedded.sh"
+)]
 fn firmware_fits_64_kib_flash_and_16_kib_stack() {
     for cpu in [Cpu::CortexM4, Cpu::CortexM7] {
-        let Some(report) = firmware(cpu) else { return };
+        let report = firmware(cpu);
         let (text, rodata) = flash_sections(&report.elf);
         let stack_run = report.number("stack_run");
         let stack_eq = report.number("stack_equilibrium");
@@ -247,10 +241,11 @@ fn firmware_fits_64_kib_flash_and_16_kib_stack() {
 }
 
 #[test]
+#[cfg_attr(
+    not(has_qemu),
+    ignore = "needs qemu-system-arm and the thumbv7em-none-eabihf target: bash .ci/setup.d/30-embedded.sh"
+)]
 fn core_with_defmt_builds_for_the_target() {
-    if !tools_present() {
-        return;
-    }
     let out = run_with_timeout(
         cargo(&root())
             .args([

@@ -3,12 +3,10 @@
 //! standing start with the nonlinear and the linear plant; its state and
 //! outputs must equal the Rust run's bits.
 
-mod external;
-
-use external::{check, missing, root, run_with_timeout, runs};
 use halfcar_core::{
     equilibrium, Input, LinearPlant, Model, Outputs, Params, Plant, Simulator, StepConfig,
 };
+use halfcar_suite::tools::{check, root, run_with_timeout};
 use std::collections::HashMap;
 use std::path::PathBuf;
 use std::process::Command;
@@ -18,11 +16,7 @@ const STEPS: u32 = 1000;
 
 /// Compile and link the C program against libhalfcar_ffi.a (built by cargo
 /// as a dependency of this test, beside the test executable).
-fn c_program() -> Option<PathBuf> {
-    if !runs("cc", &["--version"]) {
-        missing("no C compiler `cc` (Debian gcc)");
-        return None;
-    }
+fn c_program() -> PathBuf {
     let deps = std::env::current_exe()
         .expect("test executable")
         .parent()
@@ -50,7 +44,7 @@ fn c_program() -> Option<PathBuf> {
         Duration::from_secs(120),
     );
     check("compiling tests/c/ffi_standing_start.c", &out);
-    Some(exe)
+    exe
 }
 
 fn run_c(exe: &PathBuf, args: &[&str]) -> HashMap<String, u64> {
@@ -138,8 +132,12 @@ fn compare(c: &HashMap<String, u64>, params: Params, linear: bool) {
 }
 
 #[test]
+#[cfg_attr(
+    not(has_cc),
+    ignore = "needs a C compiler `cc`: bash .ci/setup.d/30-embedded.sh"
+)]
 fn c_program_matches_rust_bit_for_bit() {
-    let Some(exe) = c_program() else { return };
+    let exe = c_program();
     let steps = STEPS.to_string();
     let c = run_c(&exe, &["nonlinear", &steps]);
     compare(&c, Params::default(), false);

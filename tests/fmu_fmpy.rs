@@ -3,10 +3,8 @@
 //! standing start equals the native Rust run at every communication point.
 //! Also: the shared library exports every FMI 2.0 function.
 
-mod external;
-
-use external::{check, missing, run_with_timeout};
 use halfcar_core::{equilibrium, Input, Model, Params, Plant, Simulator, StepConfig};
+use halfcar_suite::tools::{check, run_with_timeout};
 use std::path::PathBuf;
 use std::process::Command;
 use std::time::Duration;
@@ -126,16 +124,11 @@ json.dump({"problems": [str(p) for p in problems], "columns": list(result.dtype.
 "#;
 
 #[test]
+#[cfg_attr(
+    not(has_fmpy),
+    ignore = "needs python3 with FMPy 0.3.32: bash .ci/setup.d/30-embedded.sh"
+)]
 fn fmpy_validates_and_simulates_the_standing_start_like_the_native_run() {
-    let python_ok = Command::new("python3")
-        .args(["-c", "import fmpy"])
-        .output()
-        .map(|o| o.status.success())
-        .unwrap_or(false);
-    if !python_ok {
-        missing("python3 with fmpy (pip install fmpy==0.3.32)");
-        return;
-    }
     let dir = halfcar_suite::temp_dir("fmu");
     let fmu = dir.join("halfcar.fmu");
     halfcar_fmu::package(&library(), &fmu).expect("package the FMU");

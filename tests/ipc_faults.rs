@@ -2,10 +2,9 @@
 //! stale and bad inputs. No wall-clock timing is asserted; every wait is a
 //! bounded hang guard and a watchdog aborts a stuck test.
 
-mod ipc_common;
-use halfcar_host::ipc::payload::{InputSample, StateSample, FLAG_CLIENT_INPUT, FLAG_FAIL_SAFE};
-use halfcar_host::ipc::services::{self, Names, StateSubscriber};
-use ipc_common::*;
+use halfcar_hil::ipc::payload::{InputSample, StateSample, FLAG_CLIENT_INPUT, FLAG_FAIL_SAFE};
+use halfcar_hil::ipc::services::{self, Names, StateSubscriber};
+use halfcar_suite::procs::*;
 use std::time::Duration;
 
 fn model(dog: &Watchdog, prefix: &str, extra: &[&str]) -> Proc {

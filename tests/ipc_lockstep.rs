@@ -3,8 +3,7 @@
 //! inputs; its CSV must be byte-identical to `halfcar simulate`'s (`{}` of an
 //! f64 round-trips, so equal text is equal bits).
 
-mod ipc_common;
-use ipc_common::*;
+use halfcar_suite::procs::*;
 use std::time::Duration;
 
 #[test]

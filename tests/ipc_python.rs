@@ -3,27 +3,16 @@
 //! alignments and type names match), reads consecutive states and drives
 //! the car with its own torque.
 
-mod ipc_common;
-use ipc_common::*;
+use halfcar_suite::procs::*;
 use std::path::Path;
 use std::time::Duration;
 
-fn python_with_iceoryx2() -> bool {
-    std::process::Command::new("python3")
-        .args(["-c", "import iceoryx2"])
-        .output()
-        .is_ok_and(|o| o.status.success())
-}
-
 #[test]
+#[cfg_attr(
+    not(has_py_iceoryx2),
+    ignore = "needs python3 with the iceoryx2 package: bash .ci/setup.d/20-ipc.sh"
+)]
 fn python_client_reads_state_and_drives_the_car() {
-    if !python_with_iceoryx2() {
-        if std::env::var_os("CI").is_some() {
-            panic!("python3 with the iceoryx2 package is required in CI (.ci/setup.d/20-ipc.sh)");
-        }
-        println!("SKIPPED: python3 with the `iceoryx2` package is not installed");
-        return;
-    }
     let dog = Watchdog::new("python_client", Duration::from_secs(60));
     let prefix = unique_prefix("python");
     let model = Proc::halfcar(

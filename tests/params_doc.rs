@@ -14,7 +14,7 @@ fn the_scenarios_doc_lists_every_parameter_as_generated() {
         .expect("params:begin/end markers in docs/scenarios.md");
     assert_eq!(
         block,
-        halfcar_host::paramfile::markdown_table(),
+        halfcar_sim::paramfile::markdown_table(),
         "regenerate the table with `halfcar params --markdown`"
     );
     for f in Params::FIELDS {
@@ -35,11 +35,11 @@ fn the_scenario_example_in_the_doc_is_valid() {
     for block in doc.split("```toml\n").skip(1) {
         let text = block.split("```").next().unwrap();
         if text.contains("duration") {
-            halfcar_host::scenario::Scenario::from_toml(text, "doc")
+            halfcar_sim::scenario::Scenario::from_toml(text, "doc")
                 .unwrap_or_else(|e| panic!("{e:#}\n{text}"));
             checked += 1;
         } else {
-            halfcar_host::paramfile::apply_toml(&Params::default(), text)
+            halfcar_sim::paramfile::apply_toml(&Params::default(), text)
                 .unwrap_or_else(|e| panic!("{e}\n{text}"));
         }
     }

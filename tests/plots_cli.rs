@@ -79,8 +79,9 @@ fn no_plots_writes_only_the_csv() {
     let names: Vec<_> = std::fs::read_dir(&dir)
         .unwrap()
         .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .filter(|n| !n.starts_with('.'))
         .collect();
-    assert_eq!(names, ["simulate.csv"]);
+    assert_eq!(names, ["simulate.csv"], "visible files");
     let _ = std::fs::remove_dir_all(&dir);
 }
 

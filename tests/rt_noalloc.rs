@@ -12,26 +12,25 @@
 //! anything else in the loop starts allocating.
 
 use allocation_counter::{measure, opt_out};
+use halfcar_core::{AnyPlant, PlantKind};
 use halfcar_core::{Model, Params};
-use halfcar_host::commands::common::{build_plant, PlantKind};
-use halfcar_host::ipc::gate::InputGate;
-use halfcar_host::ipc::payload::{InputSample, StateSample, StepRequest};
-use halfcar_host::ipc::services::{self, ModelPorts, Names};
-use halfcar_host::rt::clock::now_ns;
-use halfcar_host::rt::cycle::Cycle;
-use halfcar_host::scenario::Scenario;
-
-mod ipc_common;
+use halfcar_hil::ipc::gate::InputGate;
+use halfcar_hil::ipc::payload::{InputSample, StateSample, StepRequest};
+use halfcar_hil::ipc::services::{self, ModelPorts, Names};
+use halfcar_hil::rt::clock::now_ns;
+use halfcar_hil::server::cycle::Cycle;
+use halfcar_sim::scenario::Scenario;
 
 #[test]
 fn loop_body_allocates_only_iceoryx2_loan_blocks() {
-    let _dog = ipc_common::Watchdog::new("noalloc", std::time::Duration::from_secs(60));
-    let names = Names::new(&ipc_common::unique_prefix("noalloc")).unwrap();
+    let _dog = halfcar_suite::procs::Watchdog::new("noalloc", std::time::Duration::from_secs(60));
+    let names = Names::new(&halfcar_suite::procs::unique_prefix("noalloc")).unwrap();
     let model = Model::new(Params::default()).unwrap();
     let scenario = Scenario::standing_start();
     let initial = scenario.initial_state(&model).unwrap();
     let input0 = scenario.input(&model, 0.0, &initial);
-    let plant = build_plant(PlantKind::Nonlinear, &model, &scenario, initial, input0).unwrap();
+    let plant =
+        AnyPlant::new(PlantKind::Nonlinear, &model, scenario.step, initial, input0).unwrap();
     let (ports, _) = ModelPorts::open(&names).unwrap();
 
     let client = services::node("noalloc-client").unwrap();

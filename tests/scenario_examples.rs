@@ -3,7 +3,7 @@
 //! felt, the brake slows the car, the stiff rear spring changes the static
 //! sag, …) against values worked out here from the file and MODEL.md.
 
-use halfcar_host::scenario::Scenario;
+use halfcar_sim::scenario::Scenario;
 use halfcar_suite::{halfcar_bin, temp_dir};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -65,7 +65,7 @@ fn simulate(args: &[&str]) -> Run {
     let bin = halfcar_bin();
     assert!(
         bin.exists(),
-        "{} is missing: run `cargo build --release -p halfcar-host` (cargo test --workspace builds it)",
+        "{} is missing: run `cargo build --release -p halfcar` (cargo test --workspace builds it)",
         bin.display()
     );
     let out_dir = temp_dir("examples");
@@ -127,7 +127,7 @@ fn the_examples_folder_holds_exactly_the_tested_files() {
         if is_scenario {
             Scenario::from_file(&example(name)).unwrap_or_else(|e| panic!("{name}: {e:#}"));
         } else {
-            halfcar_host::paramfile::apply_file(&Default::default(), &example(name))
+            halfcar_sim::paramfile::apply_file(&Default::default(), &example(name))
                 .unwrap_or_else(|e| panic!("{name}: {e:#}"));
         }
     }

@@ -3,8 +3,8 @@
 //! (`eta_k = eta(x_tk)`, `η̇_k = eta'(x_tk) ẋ_tk`).
 
 use halfcar_core::{equilibrium, Model, Params, State};
-use halfcar_host::scenario::iso8608::{Class, RandomRoad, RandomSpec};
-use halfcar_host::scenario::{Road, Scenario};
+use halfcar_sim::scenario::iso8608::{Class, RandomRoad, RandomSpec};
+use halfcar_sim::scenario::{Road, Scenario};
 use std::f64::consts::PI;
 
 /// ISO 8608 geometric-mean `Gd(n0)` of each class [m³] at n0 = 0.1 cycles/m,

@@ -38,7 +38,7 @@ pub enum Command {
 }
 
 /// Parse the arguments, run the command, map errors to a message and exit code 1.
-pub fn main() -> ExitCode {
+pub(crate) fn main() -> ExitCode {
     restore_default_sigpipe();
     let cli = Cli::parse();
     let result = match cli.command {

@@ -1,7 +1,7 @@
 //! Bad options of `halfcar run` / `halfcar client` fail with a message that
 //! names the option, before any shared memory is touched.
 //!
-//! (Being an integration test of halfcar-host, this file also makes
+//! (Being an integration test of the `halfcar` package, this file also makes
 //! `cargo test` build the `halfcar` binary that tests/rt_*.rs and
 //! tests/ipc_*.rs of the root package spawn.)
 

@@ -1,6 +1,9 @@
 //! Static equilibrium: residual, physics of the solution, stability, and
 //! the behaviour from the source report's poor initial guesses.
 
+// Per-coordinate arrays are compared index by index.
+#![allow(clippy::needless_range_loop)]
+
 mod common;
 use common::*;
 use halfcar_core::coords::*;

@@ -2,6 +2,9 @@
 //! differences of the nonlinear outputs and energy, and against small-input
 //! runs of the nonlinear model; and the `LinearPlant` step contract.
 
+// Per-coordinate arrays are compared index by index.
+#![allow(clippy::needless_range_loop)]
+
 use halfcar_core::coords::*;
 use halfcar_core::linear::{Linearization, CHANNELS, NX, NY};
 use halfcar_core::{

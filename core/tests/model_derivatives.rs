@@ -3,6 +3,9 @@
 //! the velocity terms are the Christoffel terms of `M(q)`, and `M(q)` is
 //! symmetric positive definite everywhere.
 
+// Per-coordinate arrays are compared index by index.
+#![allow(clippy::needless_range_loop)]
+
 mod common;
 use common::*;
 use halfcar_core::coords::*;

@@ -1,6 +1,9 @@
 //! The model against an independent symbolic derivation of MODEL.md
 //! (SymPy, Lagrange's equations): one state with both tires sliding.
 
+// Per-coordinate arrays are compared index by index.
+#![allow(clippy::needless_range_loop)]
+
 use halfcar_core::{ContactLaw, ContactRegime, Input, Model, Params, State, NQ};
 use serde_json::Value;
 

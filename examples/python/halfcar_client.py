@@ -8,7 +8,7 @@ rear torque on `<prefix>/input`, and prints a JSON summary at the end.
     Terminal 2:  python3 examples/python/halfcar_client.py --count 2000 --torque 150
 
 The ctypes structures mirror the Rust `#[repr(C)]` payloads of
-host/src/ipc/payload.rs field by field; `type_name()` returns the Rust
+hil/src/ipc/payload.rs field by field; `type_name()` returns the Rust
 `#[type_name(...)]`, and iceoryx2 also checks size and alignment, so a
 mismatch fails loudly when the service is opened (IncompatibleTypes).
 """

@@ -1,13 +1,19 @@
-//! A recorded time series: every output channel, the state and the input of
-//! each recorded step, stored by column, written as CSV.
+//! A run kept in memory for pictures: the columns of the record row
+//! (`halfcar_core::record::COLUMNS`), bounded whatever the duration.
+//!
+//! Up to `MAX_ROWS` rows are kept as they are. A longer run is thinned by
+//! the envelope method: consecutive rows are grouped in buckets, and each
+//! bucket is kept as two rows, the minimum and the maximum of every column
+//! over it (time is increasing, so these carry the bucket's first and last
+//! time). A line drawn through them covers the same band as the full data.
 
-use anyhow::{Context, Result};
-use halfcar_core::coords::{COORD_NAMES, COORD_UNITS, INPUT_NAMES, INPUT_UNITS};
-use halfcar_core::{Input, Outputs, State};
-use std::path::Path;
+use halfcar_core::record::{Column, COLUMNS, ROW_LEN};
+
+/// Rows kept as they are; longer runs are thinned to at most this many.
+pub const MAX_ROWS: usize = 1 << 16;
 
 /// Columns of a run.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug)]
 pub struct Trace {
     /// Column names (`time`, output channels, `q.*`, `qd.*`, `s.*`, `u.*`).
     pub names: Vec<String>,
@@ -15,61 +21,125 @@ pub struct Trace {
     pub units: Vec<String>,
     /// The data, one vector per column.
     pub columns: Vec<Vec<f64>>,
+    thinning: Option<Thinning>,
+}
+
+/// The bucket being filled while thinning.
+#[derive(Clone, Debug)]
+struct Thinning {
+    /// Rows per bucket.
+    size: u64,
+    /// Rows in the current bucket.
+    count: u64,
+    lo: [f64; ROW_LEN],
+    hi: [f64; ROW_LEN],
+}
+
+impl Default for Trace {
+    fn default() -> Self {
+        Trace::new()
+    }
+}
+
+/// Full name of a record column (`q.theta_f`, `speed`, …).
+pub fn column_name(c: &Column) -> String {
+    format!("{}{}", c.group.prefix(), c.name)
 }
 
 impl Trace {
-    /// An empty trace with the standard columns.
+    /// An empty trace with the record columns, keeping every row.
     pub fn new() -> Trace {
-        let mut names = Vec::new();
-        let mut units = Vec::new();
-        for c in Outputs::CHANNELS {
-            names.push(c.name.to_string());
-            units.push(c.unit.to_string());
-        }
-        for (n, u) in COORD_NAMES.iter().zip(COORD_UNITS) {
-            names.push(format!("q.{n}"));
-            units.push(u.to_string());
-        }
-        for (n, u) in COORD_NAMES.iter().zip(COORD_UNITS) {
-            names.push(format!("qd.{n}"));
-            units.push(format!("{u}/s"));
-        }
-        for n in ["s_F", "s_R"] {
-            names.push(format!("s.{n}"));
-            units.push("m".into());
-        }
-        for (n, u) in INPUT_NAMES.iter().zip(INPUT_UNITS) {
-            names.push(format!("u.{n}"));
-            units.push(u.to_string());
-        }
-        let columns = vec![Vec::new(); names.len()];
         Trace {
-            names,
-            units,
-            columns,
+            names: COLUMNS.iter().map(column_name).collect(),
+            units: COLUMNS.iter().map(|c| c.unit.to_string()).collect(),
+            columns: vec![Vec::new(); ROW_LEN],
+            thinning: None,
         }
     }
 
-    /// Append one row.
-    pub fn push(&mut self, outputs: &Outputs, state: &State, input: &Input) {
-        let row = outputs
-            .values(state)
-            .into_iter()
-            .chain(state.q)
-            .chain(state.qd)
-            .chain(state.s)
-            .chain(input.to_array());
-        for (col, v) in self.columns.iter_mut().zip(row) {
-            col.push(v);
+    /// An empty trace for a run of `rows` rows, thinned to at most
+    /// `MAX_ROWS` (memory is bounded for any `rows`).
+    pub fn bounded(rows: u64) -> Trace {
+        let mut t = Trace::new();
+        let kept = if rows <= MAX_ROWS as u64 {
+            rows as usize
+        } else {
+            let size = rows.div_ceil(MAX_ROWS as u64 / 2);
+            t.thinning = Some(Thinning {
+                size,
+                count: 0,
+                lo: [0.0; ROW_LEN],
+                hi: [0.0; ROW_LEN],
+            });
+            2 * rows.div_ceil(size) as usize
+        };
+        for c in &mut t.columns {
+            c.reserve_exact(kept.min(MAX_ROWS + 2));
+        }
+        t
+    }
+
+    /// Append one record row.
+    pub fn push(&mut self, row: &[f64; ROW_LEN]) {
+        let Some(th) = self.thinning.as_mut() else {
+            for (col, v) in self.columns.iter_mut().zip(row) {
+                col.push(*v);
+            }
+            return;
+        };
+        if th.count == 0 {
+            th.lo = *row;
+            th.hi = *row;
+        } else {
+            for ((lo, hi), v) in th.lo.iter_mut().zip(&mut th.hi).zip(row) {
+                // NaN stays visible: min/max would drop it.
+                if v.is_nan() || *v < *lo {
+                    *lo = *v;
+                }
+                if v.is_nan() || *v > *hi {
+                    *hi = *v;
+                }
+            }
+        }
+        th.count += 1;
+        if th.count == th.size {
+            self.flush();
         }
     }
 
-    /// Number of rows.
+    /// Close a partly filled bucket (call once after the last row).
+    pub fn finish(&mut self) {
+        self.flush();
+    }
+
+    fn flush(&mut self) {
+        let Some(th) = self.thinning.as_mut() else {
+            return;
+        };
+        if th.count == 0 {
+            return;
+        }
+        let (lo, hi, single) = (th.lo, th.hi, th.count == 1);
+        th.count = 0;
+        for (i, col) in self.columns.iter_mut().enumerate() {
+            col.push(lo[i]);
+            if !single {
+                col.push(hi[i]);
+            }
+        }
+    }
+
+    /// True when rows were thinned (a run longer than `MAX_ROWS`).
+    pub fn is_thinned(&self) -> bool {
+        self.thinning.is_some()
+    }
+
+    /// Number of rows kept.
     pub fn len(&self) -> usize {
         self.columns.first().map_or(0, Vec::len)
     }
 
-    /// True when no row was recorded.
+    /// True when no row was kept.
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }
@@ -81,25 +151,56 @@ impl Trace {
             .position(|n| n == name)
             .map(|i| self.columns[i].as_slice())
     }
+}
 
-    /// Write as CSV with a header `name [unit]`.
-    pub fn write_csv(&self, path: &Path) -> Result<()> {
-        let mut w = csv::Writer::from_path(path)
-            .with_context(|| format!("cannot write {}", path.display()))?;
-        let header: Vec<String> = self
-            .names
-            .iter()
-            .zip(&self.units)
-            .map(|(n, u)| format!("{n} [{u}]"))
-            .collect();
-        w.write_record(&header)?;
-        let mut row = Vec::with_capacity(self.names.len());
-        for i in 0..self.len() {
-            row.clear();
-            row.extend(self.columns.iter().map(|c| format!("{}", c[i])));
-            w.write_record(&row)?;
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(t: f64, v: f64) -> [f64; ROW_LEN] {
+        let mut r = [0.0; ROW_LEN];
+        r[0] = t;
+        r[2] = v;
+        r
+    }
+
+    #[test]
+    fn short_runs_are_kept_whole() {
+        let mut t = Trace::bounded(10);
+        for i in 0..10 {
+            t.push(&row(i as f64, (i * i) as f64));
         }
-        w.flush()?;
-        Ok(())
+        t.finish();
+        assert!(!t.is_thinned());
+        assert_eq!(
+            t.column("speed").unwrap(),
+            (0..10).map(|i| (i * i) as f64).collect::<Vec<_>>()
+        );
+    }
+
+    #[test]
+    fn long_runs_keep_their_envelope_in_bounded_memory() {
+        let n = 10 * MAX_ROWS as u64 + 7;
+        let mut t = Trace::bounded(n);
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for i in 0..n {
+            let v = (i as f64 * 0.37).sin() * (1.0 + (i % 1000) as f64);
+            lo = lo.min(v);
+            hi = hi.max(v);
+            t.push(&row(i as f64, v));
+        }
+        t.finish();
+        assert!(t.is_thinned());
+        assert!(t.len() <= MAX_ROWS + 2, "{} rows", t.len());
+        let speed = t.column("speed").unwrap();
+        let (klo, khi) = speed
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+                (a.min(*v), b.max(*v))
+            });
+        assert_eq!((klo, khi), (lo, hi), "the extremes survive thinning");
+        let time = t.column("time").unwrap();
+        assert_eq!((time[0], *time.last().unwrap()), (0.0, (n - 1) as f64));
+        assert!(time.windows(2).all(|w| w[0] <= w[1]), "time stays ordered");
     }
 }

@@ -1,4 +1,16 @@
-//! Helpers shared by the integration tests in `tests/`.
+//! The one helper library of the integration tests in `tests/`: the
+//! `halfcar` binary and temporary folders (here), external tools and
+//! processes with time limits (`tools`), model and client processes with a
+//! watchdog (`procs`).
+//!
+//! A test that needs a tool outside cargo is gated by a `cfg` that
+//! `build.rs` sets when the tool is there, e.g.
+//! `#[cfg_attr(not(has_qemu), ignore = "needs qemu-system-arm …")]`, so it
+//! shows as ignored with its reason where the tool is missing, and runs
+//! (and fails if it is still missing) under CI.
+
+pub mod procs;
+pub mod tools;
 
 use std::path::PathBuf;
 use std::process::{Command, Output};
@@ -22,7 +34,7 @@ pub fn halfcar_bin() -> PathBuf {
         let mut cmd = Command::new(cargo);
         // `--workspace --bins --examples` resolves features with the dev-dependencies,
         // like `cargo test --workspace`, so after that command this is a no-op; a plain
-        // `-p halfcar-host` build would rebuild the host with other features.
+        // `-p halfcar` build would rebuild the host with other features.
         cmd.args(["build", "--quiet", "--workspace", "--bins", "--examples"]);
         if release {
             cmd.arg("--release");
@@ -47,26 +59,6 @@ pub fn temp_dir(tag: &str) -> PathBuf {
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).expect("create temp dir");
     dir
-}
-
-/// True when running under CI (`CI` set): tests that need an external tool
-/// must fail there instead of skipping.
-pub fn in_ci() -> bool {
-    std::env::var_os("CI").is_some_and(|v| !v.is_empty() && v != "0" && v != "false")
-}
-
-/// Skip (outside CI) or fail (in CI) when `tool` is unavailable.
-/// Returns true when the test should go on.
-pub fn require_tool(available: bool, tool: &str) -> bool {
-    if available {
-        return true;
-    }
-    assert!(
-        !in_ci(),
-        "{tool} is required in CI but not installed (see .ci/setup.d)"
-    );
-    eprintln!("SKIPPED: {tool} is not installed");
-    false
 }
 
 /// Run the `halfcar` binary with `args`.

@@ -7,13 +7,13 @@
 //!   scenario's inputs and record the states (bit-identical to `simulate`).
 
 use super::common::{parse_list, ModelArgs};
-use crate::ipc::csvlog::SampleCsv;
-use crate::ipc::payload::{InputSample, StateSample, StepRequest, FLAG_FAIL_SAFE};
-use crate::ipc::services::{self, Names};
-use crate::rt::clock::now_ns;
-use crate::rt::stats::Latency;
-use crate::rt::{sched, signals};
 use anyhow::{anyhow, bail, Result};
+use halfcar_hil::ipc::payload::{InputSample, StateSample, StepRequest, FLAG_FAIL_SAFE};
+use halfcar_hil::ipc::services::{self, Names};
+use halfcar_hil::rt::clock::now_ns;
+use halfcar_hil::rt::stats::Latency;
+use halfcar_hil::rt::{sched, signals};
+use halfcar_sim::record::CsvRows;
 use serde_json::json;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -157,7 +157,7 @@ fn monitor(names: &Names, a: &MonitorArgs) -> Result<serde_json::Value> {
         WaitMode::Poll => None,
     };
     let mut csv = match &a.csv {
-        Some(p) => Some(SampleCsv::create(p)?),
+        Some(p) => Some(CsvRows::create(p)?),
         None => None,
     };
     let mut latency = Latency::new();
@@ -195,7 +195,7 @@ fn monitor(names: &Names, a: &MonitorArgs) -> Result<serde_json::Value> {
             last_seq = Some(s.seq);
             fail_safe_seen |= s.flags & FLAG_FAIL_SAFE != 0;
             if let Some(c) = csv.as_mut() {
-                c.write(&s)?;
+                c.push(&s.row())?;
             }
             latest = Some(s);
             if a.count.is_some_and(|n| received >= n) {
@@ -239,8 +239,8 @@ fn monitor(names: &Names, a: &MonitorArgs) -> Result<serde_json::Value> {
             std::hint::spin_loop();
         }
     }
-    if let Some(c) = csv.as_mut() {
-        c.flush()?;
+    if let Some(c) = csv.take() {
+        c.finish()?;
     }
     let last = latest.as_ref();
     Ok(json!({
@@ -318,7 +318,7 @@ fn drive(names: &Names, a: &DriveArgs) -> Result<serde_json::Value> {
             .send_copy(sample)
             .map_err(|e| anyhow!("cannot send input: {e:?}"))?;
         next += period;
-        crate::rt::clock::sleep_until(next);
+        halfcar_hil::rt::clock::sleep_until(next);
     }
     Ok(json!({ "mode": "drive", "sent": seq }))
 }
@@ -328,8 +328,8 @@ fn lock_step(names: &Names, a: &LockStepArgs) -> Result<serde_json::Value> {
         bail!("--batch must be at least 1");
     }
     let timeout = (a.timeout_ms.max(0.0) * 1e6) as u64;
-    let model = a.model.model()?;
-    let scenario = a.model.scenario()?;
+    let setup = a.model.load()?;
+    let (model, scenario) = (setup.model, setup.scenario);
     let node = services::node("halfcar-lockstep")?;
     let client = services::step_service(&node, names)?
         .client_builder()
@@ -364,11 +364,11 @@ fn lock_step(names: &Names, a: &LockStepArgs) -> Result<serde_json::Value> {
         }
     };
     let mut csv = match &a.csv {
-        Some(p) => Some(SampleCsv::create(p)?),
+        Some(p) => Some(CsvRows::create(p)?),
         None => None,
     };
     if let Some(c) = csv.as_mut() {
-        c.write(&sample)?;
+        c.push(&sample.row())?;
     }
     let mut rtt = Latency::new();
     let mut taken = 0u64;
@@ -410,12 +410,12 @@ fn lock_step(names: &Names, a: &LockStepArgs) -> Result<serde_json::Value> {
         }
         sample = reply;
         if let Some(c) = csv.as_mut() {
-            c.write(&sample)?;
+            c.push(&sample.row())?;
         }
     }
     let elapsed = (now_ns() - start) as f64 * 1e-9;
-    if let Some(c) = csv.as_mut() {
-        c.flush()?;
+    if let Some(c) = csv.take() {
+        c.finish()?;
     }
     Ok(json!({
         "mode": "lock-step",

@@ -1,18 +1,19 @@
 //! Options and helpers shared by the subcommands.
 
-use crate::scenario::Scenario;
 use anyhow::{bail, Context, Result};
-use halfcar_core::{Model, Params};
+use halfcar_core::{Integrator, PlantKind};
+use halfcar_sim::scenario::Overrides;
+use halfcar_sim::{Setup, Sources};
 use std::path::{Path, PathBuf};
 
 /// Options that choose the car (and, for commands that run one, the scenario).
 #[derive(clap::Args, Debug, Clone, Default)]
 pub struct ModelArgs {
-    /// Switch the wings on (MODEL.md element 9).
+    /// Switch the wings on (docs/model.md, element 9).
     #[arg(long)]
     pub wings: bool,
     /// Parameter file (TOML, `name = value` in SI units) overriding the
-    /// MODEL.md defaults; `halfcar params` prints a template.
+    /// defaults of docs/model.md; `halfcar params` prints a template.
     #[arg(long, value_name = "FILE")]
     pub params: Option<PathBuf>,
     /// Scenario file (TOML): duration, step, drive, road, start state;
@@ -22,55 +23,65 @@ pub struct ModelArgs {
 }
 
 impl ModelArgs {
-    /// The scenario and the parameters these options select. Parameters:
-    /// MODEL.md defaults, then the scenario's `params` file, then `--params`.
-    /// Wings are on if `--wings`, the scenario or a parameter file says so.
-    pub fn resolve(&self) -> Result<(Scenario, Params)> {
-        let mut scenario = match &self.scenario {
-            Some(path) => Scenario::from_file(path)?,
-            None => Scenario::standing_start(),
-        };
-        let mut params = Params::default();
-        for file in [&scenario.params_file, &self.params].into_iter().flatten() {
-            params = crate::paramfile::apply_file(&params, file)?;
-        }
-        let wings = self.wings || scenario.wings || params.wings;
-        scenario.wings = wings;
-        params.wings = wings;
-        Ok((scenario, params))
-    }
-
-    /// The same options from the environment, for programs without a
-    /// command line of their own (benchmarks): `HALFCAR_PARAMS=FILE`,
-    /// `HALFCAR_SCENARIO=FILE`, `HALFCAR_WINGS=1`.
-    pub fn from_env() -> ModelArgs {
-        let path = |name| {
-            std::env::var_os(name)
-                .filter(|v| !v.is_empty())
-                .map(PathBuf::from)
-        };
-        ModelArgs {
-            wings: std::env::var("HALFCAR_WINGS").is_ok_and(|v| v == "1" || v == "true"),
-            params: path("HALFCAR_PARAMS"),
-            scenario: path("HALFCAR_SCENARIO"),
+    /// The files and switches these options name.
+    pub fn sources(&self) -> Sources {
+        Sources {
+            params: self.params.clone(),
+            scenario: self.scenario.clone(),
+            wings: self.wings,
         }
     }
 
-    /// The scenario these options select (`--scenario`, or the built-in one).
-    pub fn scenario(&self) -> Result<Scenario> {
-        Ok(self.resolve()?.0)
+    /// Read the scenario and the parameters (once) and build the model.
+    pub fn load(&self) -> Result<Setup> {
+        self.sources().load()
     }
+}
 
-    /// The parameters these options select.
-    pub fn params(&self) -> Result<Params> {
-        Ok(self.resolve()?.1)
-    }
+/// Step settings a command may put over the scenario's.
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct StepArgs {
+    /// Model step [s] (default: the scenario's, 0.001 built in).
+    #[arg(long, allow_negative_numbers = true)]
+    pub dt: Option<f64>,
+    /// Integrator: rk4, semi-implicit-euler, linearly-implicit-euler (default: the scenario's).
+    #[arg(long, value_parser = parse_integrator)]
+    pub integrator: Option<Integrator>,
+    /// Integrator substeps per step (default: the scenario's).
+    #[arg(long, allow_negative_numbers = true)]
+    pub substeps: Option<u32>,
+}
 
-    /// The validated model.
-    pub fn model(&self) -> Result<Model> {
-        let params = self.params()?;
-        Model::new(params).map_err(|e| anyhow::anyhow!("invalid parameters: {e}"))
+impl StepArgs {
+    /// These options as scenario overrides.
+    pub fn overrides(&self) -> Overrides {
+        Overrides {
+            dt: self.dt,
+            integrator: self.integrator,
+            substeps: self.substeps,
+            ..Overrides::default()
+        }
     }
+}
+
+/// The model linearized at its static equilibrium.
+pub fn linear_model(model: &halfcar_core::Model) -> Result<halfcar_core::Linearization> {
+    model
+        .linearize_at_equilibrium()
+        .map_err(|e| anyhow::anyhow!("cannot linearize: {e}"))
+}
+
+/// `--integrator` values.
+pub fn parse_integrator(name: &str) -> Result<Integrator, String> {
+    halfcar_sim::scenario::file::integrator_from_name(name)
+}
+
+/// `--model` values: nonlinear or linear.
+pub fn parse_plant(name: &str) -> Result<PlantKind, String> {
+    PlantKind::from_name(name).ok_or_else(|| {
+        let all: Vec<&str> = PlantKind::ALL.iter().map(|k| k.name()).collect();
+        format!("`{name}` is not a model; use one of {}", all.join(", "))
+    })
 }
 
 /// Parse one number; also accepts `pi`, `-pi`, `pi/N`, `N*pi`, `N/M*pi`.
@@ -146,38 +157,5 @@ mod tests {
         assert!(parse_number("abc").is_err());
         assert!(parse_list::<3>("1,2", "q").is_err());
         assert_eq!(parse_list::<3>("1, 2,pi", "q").unwrap(), [1.0, 2.0, pi]);
-    }
-}
-
-/// Which model advances the car.
-#[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum PlantKind {
-    /// The full nonlinear model of MODEL.md.
-    #[default]
-    Nonlinear,
-    /// The model linearized at the static equilibrium (exact zero-order hold).
-    Linear,
-}
-
-/// Build the plant that runs `scenario` from `initial` with the input `input0` in effect.
-pub fn build_plant(
-    kind: PlantKind,
-    model: &halfcar_core::Model,
-    scenario: &crate::scenario::Scenario,
-    initial: halfcar_core::State,
-    input0: halfcar_core::Input,
-) -> Result<Box<dyn halfcar_core::Plant + Send>> {
-    match kind {
-        PlantKind::Nonlinear => {
-            let sim = halfcar_core::Simulator::new(*model, scenario.step, initial, input0)
-                .map_err(|e| anyhow::anyhow!("{e}"))?;
-            Ok(Box::new(sim))
-        }
-        PlantKind::Linear => {
-            let lin = super::linearize::linear_model(model)?;
-            let plant = halfcar_core::LinearPlant::new(&lin, scenario.step, initial, input0)
-                .map_err(|e| anyhow::anyhow!("linear model: {e}"))?;
-            Ok(Box::new(plant))
-        }
     }
 }

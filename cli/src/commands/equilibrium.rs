@@ -12,8 +12,8 @@ use std::process::ExitCode;
 pub struct Args {
     #[command(flatten)]
     pub model: ModelArgs,
-    /// Initial guess q0,...,q10 in MODEL.md order [rad, m] (pi, pi/2, 2*pi accepted).
-    /// Default: MODEL.md "initial position 1".
+    /// Initial guess q0,...,q10 in docs/model.md order [rad, m] (pi, pi/2, 2*pi accepted).
+    /// Default: the initial position of docs/model.md.
     #[arg(long, allow_hyphen_values = true)]
     pub initial: Option<String>,
     /// Newton iterations at most.
@@ -28,7 +28,7 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> Result<ExitCode> {
-    let model = args.model.model()?;
+    let model = args.model.load()?.model;
     let q0: [f64; NQ] = match &args.initial {
         Some(text) => parse_list(text, "--initial")?,
         None => equilibrium::initial_position(),

@@ -2,8 +2,8 @@
 //! linearized model on a logarithmic frequency grid, magnitude and phase,
 //! written as CSV (and Bode plots).
 
+use super::common::linear_model;
 use super::common::{ensure_dir, ModelArgs};
-use super::linearize::linear_model;
 use anyhow::{anyhow, bail, Context, Result};
 use halfcar_core::frf::{self, Excitation};
 use halfcar_core::linear::{channel_index, CHANNELS};
@@ -64,7 +64,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
     if outputs.is_empty() {
         bail!("--output names no channel");
     }
-    let model = args.model.model()?;
+    let model = args.model.load()?.model;
     let lin = linear_model(&model)?;
     let wheelbase = lin.wheelbase(&model);
     let delay = match (args.input.as_str(), args.speed) {

@@ -30,7 +30,7 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> Result<ExitCode> {
-    let model = args.model.model()?;
+    let model = args.model.load()?.model;
     let q: [f64; NQ] = parse_list(&args.q, "--q")?;
     let qd: [f64; NQ] = match &args.qd {
         Some(t) => parse_list(t, "--qd")?,

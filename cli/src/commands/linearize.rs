@@ -2,11 +2,11 @@
 //! `M, D, K, B_q`, the first-order `A, B`, outputs `C, D_y` and the exact
 //! zero-order-hold `A_d, B_d` — as one CSV per matrix or as JSON.
 
-use super::common::{ensure_dir, print_json, ModelArgs};
+use super::common::{ensure_dir, linear_model, print_json, ModelArgs};
 use anyhow::{anyhow, Context, Result};
 use halfcar_core::coords::{COORD_NAMES, INPUT_NAMES};
-use halfcar_core::linear::{zero_order_hold, Linearization, CHANNELS, NX};
-use halfcar_core::{equilibrium, Model, NQ};
+use halfcar_core::linear::{zero_order_hold, CHANNELS, NX};
+use halfcar_core::NQ;
 use nalgebra::{Dim, Matrix, RawStorage};
 use serde_json::json;
 use std::path::{Path, PathBuf};
@@ -27,24 +27,21 @@ pub struct Args {
     pub out: Option<PathBuf>,
 }
 
-/// The static equilibrium (from MODEL.md "initial position 1") and the
-/// model linearized there.
-pub fn linear_model(model: &Model) -> Result<Linearization> {
-    let eq = model
-        .equilibrium(&equilibrium::initial_position(), &Default::default())
-        .map_err(|e| anyhow!("{e}"))
-        .context("cannot linearize: no static equilibrium")?;
-    model
-        .linearize(&eq.state)
-        .map_err(|e| anyhow!("cannot linearize: {e}"))
-}
-
 /// Names of the linear states `x = (δq, δq̇)`.
 pub fn state_names() -> Vec<String> {
     let mut v: Vec<String> = COORD_NAMES.iter().map(|n| format!("dq.{n}")).collect();
     v.extend(COORD_NAMES.iter().map(|n| format!("dqd.{n}")));
     v
 }
+
+/// One matrix file: stem, rows, row names, column names, meaning.
+type MatrixFile<'a> = (
+    &'a str,
+    Vec<Vec<f64>>,
+    &'a Vec<String>,
+    &'a Vec<String>,
+    &'a str,
+);
 
 fn rows<R: Dim, C: Dim, S: RawStorage<f64, R, C>>(m: &Matrix<f64, R, C, S>) -> Vec<Vec<f64>> {
     (0..m.nrows())
@@ -73,7 +70,7 @@ fn write_matrix(
 }
 
 pub fn run(args: Args) -> Result<ExitCode> {
-    let model = args.model.model()?;
+    let model = args.model.load()?.model;
     let lin = linear_model(&model)?;
     if !(args.dt.is_finite() && args.dt > 0.0 && args.dt <= 1.0) {
         anyhow::bail!("--dt must be > 0 and <= 1 s");
@@ -83,8 +80,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
     let inputs: Vec<String> = INPUT_NAMES.iter().map(|s| s.to_string()).collect();
     let outputs: Vec<String> = CHANNELS.iter().map(|c| c.name.to_string()).collect();
     let states = state_names();
-    // (file stem, matrix, row names, column names, meaning)
-    let matrices: Vec<(&str, Vec<Vec<f64>>, &Vec<String>, &Vec<String>, &str)> = vec![
+    let matrices: Vec<MatrixFile> = vec![
         ("M", rows(&lin.mass), &coords, &coords, "mass matrix"),
         (
             "D",

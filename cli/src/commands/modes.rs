@@ -2,8 +2,8 @@
 //! and damped modes (eigenvalues of `A`) at the static equilibrium, each
 //! labelled by the coordinates that carry most of its kinetic energy.
 
+use super::common::linear_model;
 use super::common::{ensure_dir, print_json, ModelArgs};
-use super::linearize::linear_model;
 use anyhow::{anyhow, Context, Result};
 use halfcar_core::coords::COORD_NAMES;
 use halfcar_core::modal::{self, DampedKind, COORD_LABELS};
@@ -49,7 +49,7 @@ fn kind_name(kind: DampedKind) -> &'static str {
 }
 
 pub fn run(args: Args) -> Result<ExitCode> {
-    let model = args.model.model()?;
+    let model = args.model.load()?.model;
     let lin = linear_model(&model)?;
     let modes = modal::analyse(&lin).map_err(|e| anyhow!("modal analysis failed: {e}"))?;
     let labels: Vec<String> = modes

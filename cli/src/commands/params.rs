@@ -1,9 +1,9 @@
 //! `halfcar params`: the parameters as a ready-to-edit TOML file (the
-//! MODEL.md defaults, or the result of `--params`/`--scenario`/`--wings`).
+//! defaults of docs/model.md, or the result of `--params`/`--scenario`/`--wings`).
 
 use super::common::ModelArgs;
-use crate::paramfile::{markdown_table, render_toml};
 use anyhow::Result;
+use halfcar_sim::paramfile::{markdown_table, render_toml};
 use std::process::ExitCode;
 
 #[derive(clap::Args, Debug, Clone)]
@@ -19,7 +19,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
     if args.markdown {
         print!("{}", markdown_table());
     } else {
-        print!("{}", render_toml(&args.model.params()?));
+        print!("{}", render_toml(args.model.load()?.params()));
     }
     Ok(ExitCode::SUCCESS)
 }

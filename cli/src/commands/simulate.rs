@@ -1,36 +1,31 @@
 //! `halfcar simulate`: the scenario run offline as fast as possible, with a
 //! CSV of every channel and a summary (time to 80 km/h, final speed, …).
 
-use super::common::{build_plant, ensure_dir, print_json, ModelArgs, PlantKind};
-use crate::scenario::Scenario;
-use crate::trace::Trace;
-use anyhow::{bail, Result};
-use halfcar_core::{Model, Plant};
+use super::common::{print_json, ModelArgs, StepArgs};
+use crate::progress::Progress;
+use anyhow::Result;
+use halfcar_core::{Plant, PlantKind};
+use halfcar_sim::output::Staged;
+use halfcar_sim::record::Recorder;
+use halfcar_sim::run::{plant_for, terminal_speed, Crossing, SPEED_80_KMH};
+use halfcar_sim::scenario::Overrides;
 use serde_json::json;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
 
-/// 80 km/h in m/s.
-pub const SPEED_80_KMH: f64 = 80.0 / 3.6;
-
 #[derive(clap::Args, Debug, Clone)]
 pub struct Args {
     #[command(flatten)]
     pub model: ModelArgs,
+    #[command(flatten)]
+    pub step: StepArgs,
     /// Simulated duration [s] (default: the scenario's).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub duration: Option<f64>,
-    /// Model step [s] (default: the scenario's, 0.001 built in).
-    #[arg(long)]
-    pub dt: Option<f64>,
-    /// Integrator: rk4, semi-implicit-euler, linearly-implicit-euler (default: the scenario's).
-    #[arg(long)]
-    pub integrator: Option<String>,
-    /// Integrator substeps per step (default: the scenario's).
-    #[arg(long)]
-    pub substeps: Option<u32>,
-    /// Output folder for the CSV time series (and pictures).
+    /// Output folder for the CSV time series (and pictures). Files appear
+    /// when the run is complete; the previous run's files there are removed
+    /// when a run starts.
     #[arg(long, default_value = "out/simulate")]
     pub out: PathBuf,
     /// Record every N-th step in the CSV (1 = all).
@@ -47,207 +42,123 @@ pub struct Args {
     pub linear: bool,
 }
 
-/// What a run produced.
-pub struct RunResult {
-    pub trace: Trace,
-    /// First upward crossing of 80 km/h, interpolated within the step [s].
-    pub time_to_80kmh: Option<f64>,
-    pub final_speed: f64,
-    pub steps: u64,
-    pub wall_time: f64,
-}
-
-impl Args {
-    /// The scenario these options select: `--scenario` (or the built-in
-    /// one) with `--duration`, `--dt`, `--integrator`, `--substeps` overriding it.
-    pub fn scenario(&self) -> Result<Scenario> {
-        let mut s = self.model.scenario()?;
-        if let Some(d) = self.duration {
-            if !(d.is_finite() && d > 0.0) {
-                bail!("--duration must be a positive number of seconds");
-            }
-            s.duration = d;
-        }
-        if let Some(dt) = self.dt {
-            s.step.dt = dt;
-        }
-        if let Some(n) = self.substeps {
-            s.step.substeps = n;
-        }
-        if let Some(name) = &self.integrator {
-            s.step.integrator =
-                crate::scenario::file::integrator_from_name(name).map_err(anyhow::Error::msg)?;
-        }
-        s.step.validate().map_err(|e| anyhow::anyhow!("{e}"))?;
-        if self.record_every == 0 {
-            bail!("--record-every must be at least 1");
-        }
-        Ok(s)
-    }
-}
-
-/// Drive `plant` through `scenario`, recording every `record_every`-th step.
-pub fn run_plant(
-    plant: &mut dyn Plant,
-    model: &Model,
-    scenario: &Scenario,
-    record_every: u64,
-) -> Result<RunResult> {
-    let mut trace = Trace::new();
-    let steps = scenario.steps();
-    let start = Instant::now();
-    let progress = crate::progress::bar(steps, &scenario.name);
-    let mut time_to_80kmh = None;
-    let mut input = scenario.input(model, plant.time(), plant.state());
-    trace.push(plant.outputs(), plant.state(), &input);
-    for i in 1..=steps {
-        input = scenario.input(model, plant.time(), plant.state());
-        let (t0, v0) = (plant.time(), plant.outputs().speed);
-        plant
-            .step(&input)
-            .map_err(|e| anyhow::anyhow!("at t = {t0:.6} s: {e}"))?;
-        let (t1, v1) = (plant.time(), plant.outputs().speed);
-        if time_to_80kmh.is_none() && v0 < SPEED_80_KMH && v1 >= SPEED_80_KMH {
-            time_to_80kmh = Some(t0 + (SPEED_80_KMH - v0) / (v1 - v0) * (t1 - t0));
-        }
-        if i % record_every == 0 || i == steps {
-            trace.push(plant.outputs(), plant.state(), &input);
-        }
-        if i % 4096 == 0 {
-            progress.set_position(i);
-        }
-    }
-    progress.finish_and_clear();
-    Ok(RunResult {
-        trace,
-        time_to_80kmh,
-        final_speed: plant.outputs().speed,
-        steps,
-        wall_time: start.elapsed().as_secs_f64(),
-    })
-}
-
-/// Speed at which drive torque `t_r` [N·m] on the rear axle is used up by
-/// bearing friction on both wheels and aerodynamic drag, rolling without
-/// slip: `T = 2 c_b (v/r0)³ + (c_d + wing drag) v² r0` [m/s].
-pub fn terminal_speed(model: &Model, t_r: f64) -> f64 {
-    let p = model.params();
-    let c_drag = p.c_d + if p.wings { p.c_d_f + p.c_d_r } else { 0.0 };
-    let residual = |v: f64| 2.0 * p.c_b * (v / p.r0).powi(3) + c_drag * v * v * p.r0 - t_r;
-    let (mut lo, mut hi) = (0.0, 1000.0);
-    for _ in 0..200 {
-        let mid = 0.5 * (lo + hi);
-        if residual(mid) > 0.0 {
-            hi = mid
-        } else {
-            lo = mid
-        }
-    }
-    0.5 * (lo + hi)
-}
-
 pub fn run(args: Args) -> Result<ExitCode> {
-    let scenario = args.scenario()?;
-    let params = args.model.params()?;
-    let model = Model::new(params).map_err(|e| anyhow::anyhow!("invalid parameters: {e}"))?;
-    let initial = scenario.initial_state(&model)?;
-    let input0 = scenario.input(&model, 0.0, &initial);
-    // --linear overrides the scenario's `model`.
-    let kind = if args.linear {
-        PlantKind::Linear
-    } else {
-        scenario.model
+    if args.record_every == 0 {
+        anyhow::bail!("--record-every must be at least 1");
+    }
+    let mut setup = args.model.load()?;
+    let overrides = Overrides {
+        duration: args.duration,
+        // --linear overrides the scenario's `model`.
+        model: args.linear.then_some(PlantKind::Linear),
+        ..args.step.overrides()
     };
-    let mut plant = build_plant(kind, &model, &scenario, initial, input0)?;
-    let result = run_plant(plant.as_mut(), &model, &scenario, args.record_every)?;
-    ensure_dir(&args.out)?;
-    let csv = args.out.join("simulate.csv");
-    result.trace.write_csv(&csv)?;
+    setup.scenario.apply(&overrides)?;
+    let (scenario, model) = (&setup.scenario, &setup.model);
+    let mut plant = plant_for(model, scenario)?;
+    let initial = *plant.state();
+    let kind = plant.kind();
+
+    let out = Staged::begin(&args.out)?;
+    let csv_name = "simulate.csv";
+    let steps = scenario.steps();
+    let mut recorder = Recorder::new(steps, args.record_every, Some(&out.path(csv_name)))?;
+    let mut crossing = Crossing::new(SPEED_80_KMH);
+    let mut progress = Progress::new(steps, &scenario.name);
+    let stats = halfcar_sim::run(
+        &mut plant,
+        model,
+        scenario,
+        &mut [&mut recorder, &mut crossing, &mut progress],
+    )?;
+    progress.finish();
+    recorder.finish()?;
+    let final_speed = plant.outputs().speed;
+
     let plot_start = Instant::now();
-    let pictures = if args.no_plots {
-        Vec::new()
-    } else {
+    if !args.no_plots {
         let road = |x: f64| scenario.road.height_and_slope(x).0;
-        let note = if scenario.wings {
-            "wings on"
-        } else {
-            "wings off"
+        let note = match (kind, scenario.wings) {
+            (PlantKind::Linear, true) => "linear model, wings on",
+            (PlantKind::Linear, false) => "linear model, wings off",
+            (_, true) => "wings on",
+            (_, false) => "wings off",
         };
         crate::plots::run_pictures(
-            &model,
-            &result.trace,
+            model,
+            &recorder.trace,
             &initial.q,
             &plant.state().q,
             &road,
-            &args.out,
+            out.staging_dir(),
             note,
-        )?
-    };
+        )?;
+    }
     let plot_time = plot_start.elapsed().as_secs_f64();
+    let csv = out.final_path(csv_name);
+    let files = out.commit()?;
+    let pictures: Vec<&PathBuf> = files.iter().filter(|f| **f != csv).collect();
     let t_r = scenario.drive.torque(scenario.duration)[1];
-    let terminal = terminal_speed(&model, t_r);
+    let terminal = terminal_speed(model, t_r);
+    let real_time_factor = scenario.duration / stats.wall_time.max(1e-12);
     let summary = json!({
         "scenario": scenario.name,
         "wings": scenario.wings,
         "integrator": scenario.step.integrator.name(),
-        "plant": if kind == PlantKind::Linear { "linear" } else { "nonlinear" },
+        "plant": kind.name(),
         "dt_s": scenario.step.dt,
         "duration_s": scenario.duration,
-        "steps": result.steps,
-        "time_to_80kmh_s": result.time_to_80kmh,
-        "final_speed_mps": result.final_speed,
-        "final_speed_kmh": result.final_speed * 3.6,
+        "steps": stats.steps,
+        "time_to_80kmh_s": crossing.time,
+        "final_speed_mps": final_speed,
+        "final_speed_kmh": final_speed * 3.6,
         "terminal_speed_mps": terminal,
-        "wall_time_s": result.wall_time,
-        "real_time_factor": scenario.duration / result.wall_time.max(1e-12),
+        "wall_time_s": stats.wall_time,
+        "real_time_factor": real_time_factor,
         "csv": csv,
         "pictures": pictures,
         "plot_time_s": plot_time,
     });
     if args.json {
         print_json(&summary)?;
-    } else {
+        return Ok(ExitCode::SUCCESS);
+    }
+    println!(
+        "scenario        {} (wings {})",
+        scenario.name,
+        if scenario.wings { "on" } else { "off" }
+    );
+    println!(
+        "integrator      {} at dt = {} s, {} steps",
+        if kind == PlantKind::Linear {
+            "linear model, exact zero-order hold"
+        } else {
+            scenario.step.integrator.name()
+        },
+        scenario.step.dt,
+        stats.steps
+    );
+    match crossing.time {
+        Some(t) => println!("0-80 km/h       {t:.3} s"),
+        None => println!("0-80 km/h       not reached in {} s", scenario.duration),
+    }
+    println!(
+        "final speed     {:.3} m/s ({:.1} km/h)",
+        final_speed,
+        final_speed * 3.6
+    );
+    println!("terminal speed  {terminal:.3} m/s (drive = bearings + drag)");
+    println!(
+        "wall time       {:.3} s ({real_time_factor:.0}x real time)",
+        stats.wall_time
+    );
+    println!("time series     {}", csv.display());
+    if !pictures.is_empty() {
         println!(
-            "scenario        {} (wings {})",
-            scenario.name,
-            if scenario.wings { "on" } else { "off" }
+            "pictures        {} files in {} ({plot_time:.2} s)",
+            pictures.len(),
+            args.out.display()
         );
-        println!(
-            "integrator      {} at dt = {} s, {} steps",
-            if kind == PlantKind::Linear {
-                "linear model, exact zero-order hold"
-            } else {
-                scenario.step.integrator.name()
-            },
-            scenario.step.dt,
-            result.steps
-        );
-        match result.time_to_80kmh {
-            Some(t) => println!("0-80 km/h       {t:.3} s"),
-            None => println!("0-80 km/h       not reached in {} s", scenario.duration),
-        }
-        println!(
-            "final speed     {:.3} m/s ({:.1} km/h)",
-            result.final_speed,
-            result.final_speed * 3.6
-        );
-        println!(
-            "terminal speed  {:.3} m/s (drive = bearings + drag)",
-            terminal
-        );
-        println!(
-            "wall time       {:.3} s ({:.0}x real time)",
-            result.wall_time,
-            scenario.duration / result.wall_time.max(1e-12)
-        );
-        println!("time series     {}", csv.display());
-        if !pictures.is_empty() {
-            println!(
-                "pictures        {} files in {} ({plot_time:.2} s)",
-                pictures.len(),
-                args.out.display()
-            );
-        }
     }
     Ok(ExitCode::SUCCESS)
 }

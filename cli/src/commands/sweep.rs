@@ -3,12 +3,15 @@
 //! figure of merit per value) and a plot of the chosen figure against the
 //! parameter (`sweep.png`).
 
-use super::common::{build_plant, ensure_dir, parse_number, ModelArgs};
-use super::simulate::SPEED_80_KMH;
-use crate::paramfile::unknown_reason;
-use crate::scenario::Scenario;
+use super::common::{parse_number, ModelArgs};
+use crate::progress::Progress;
 use anyhow::{anyhow, bail, Context, Result};
-use halfcar_core::{Model, Params, Plant};
+use halfcar_core::{Model, Params};
+use halfcar_sim::output::Staged;
+use halfcar_sim::paramfile::unknown_reason;
+use halfcar_sim::run::{plant_for, Extremes, Figures, FIGURES};
+use halfcar_sim::scenario::Overrides;
+use halfcar_sim::Scenario;
 use indicatif::ProgressBar;
 use rayon::prelude::*;
 use std::path::PathBuf;
@@ -32,7 +35,7 @@ pub struct Args {
     #[arg(long, default_value = "time_to_80kmh_s")]
     pub figure: String,
     /// Simulated duration of each run [s] (default: the scenario's).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub duration: Option<f64>,
     /// Runs at once (default: every available core).
     #[arg(long)]
@@ -41,22 +44,6 @@ pub struct Args {
     #[arg(long, default_value = "out/sweep")]
     pub out: PathBuf,
 }
-
-/// The figures of merit of one run, in `FIGURES` order.
-pub type Figures = [Option<f64>; FIGURES.len()];
-
-/// Names of the figures of merit (units in the name).
-pub const FIGURES: [&str; 9] = [
-    "time_to_80kmh_s",
-    "final_speed_mps",
-    "max_speed_mps",
-    "distance_m",
-    "max_pitch_deg",
-    "min_pitch_deg",
-    "min_normal_force_front_n",
-    "min_normal_force_rear_n",
-    "max_normal_force_rear_n",
-];
 
 /// Parse `--values` or `--range` into the list of values.
 pub fn parse_values(values: Option<&str>, range: Option<&str>) -> Result<Vec<f64>> {
@@ -99,52 +86,18 @@ pub fn parse_values(values: Option<&str>, range: Option<&str>) -> Result<Vec<f64
 /// Run `scenario` with `model` to its end and measure every figure of merit.
 /// Steps are counted on `progress`.
 pub fn run_one(model: &Model, scenario: &Scenario, progress: &ProgressBar) -> Result<Figures> {
-    let initial = scenario.initial_state(model)?;
-    let input0 = scenario.input(model, 0.0, &initial);
-    let mut plant = build_plant(scenario.model, model, scenario, initial, input0)?;
-    let steps = scenario.steps();
-    let mut time_to_80 = None;
-    let mut max_speed = f64::NEG_INFINITY;
-    let mut pitch = [f64::INFINITY, f64::NEG_INFINITY];
-    let mut min_fn = [f64::INFINITY; 2];
-    let mut max_fn_r = f64::NEG_INFINITY;
-    let mut observe = |plant: &dyn Plant| {
-        let o = plant.outputs();
-        max_speed = max_speed.max(o.speed);
-        let theta = plant.state().q[0];
-        pitch = [pitch[0].min(theta), pitch[1].max(theta)];
-        min_fn = [0, 1].map(|k| min_fn[k].min(o.normal_force[k]));
-        max_fn_r = max_fn_r.max(o.normal_force[1]);
-    };
-    observe(plant.as_ref());
-    for i in 1..=steps {
-        let input = scenario.input(model, plant.time(), plant.state());
-        let (t0, v0) = (plant.time(), plant.outputs().speed);
-        plant
-            .step(&input)
-            .map_err(|e| anyhow!("at t = {t0:.6} s: {e}"))?;
-        let (t1, v1) = (plant.time(), plant.outputs().speed);
-        if time_to_80.is_none() && v0 < SPEED_80_KMH && v1 >= SPEED_80_KMH {
-            time_to_80 = Some(t0 + (SPEED_80_KMH - v0) / (v1 - v0) * (t1 - t0));
-        }
-        observe(plant.as_ref());
-        if i % 4096 == 0 {
-            progress.inc(4096);
-        }
-    }
-    progress.inc(steps % 4096);
-    let deg = 180.0 / std::f64::consts::PI;
-    Ok([
-        time_to_80,
-        Some(plant.outputs().speed),
-        Some(max_speed),
-        Some(plant.state().q[1] - initial.q[1]),
-        Some(pitch[1] * deg),
-        Some(pitch[0] * deg),
-        Some(min_fn[0]),
-        Some(min_fn[1]),
-        Some(max_fn_r),
-    ])
+    let mut plant = plant_for(model, scenario)?;
+    let mut extremes = Extremes::default();
+    let mut shown = Progress::shared(progress);
+    let result = halfcar_sim::run(
+        &mut plant,
+        model,
+        scenario,
+        &mut [&mut extremes, &mut shown],
+    );
+    shown.finish();
+    result?;
+    Ok(extremes.figures())
 }
 
 /// The base parameters with `name` set to `value`, validated.
@@ -158,13 +111,12 @@ fn with_value(base: &Params, name: &str, value: f64) -> Result<Params> {
 }
 
 pub fn run(args: Args) -> Result<ExitCode> {
-    let (mut scenario, base) = args.model.resolve()?;
-    if let Some(d) = args.duration {
-        if !(d.is_finite() && d > 0.0) {
-            bail!("--duration must be a positive number of seconds");
-        }
-        scenario.duration = d;
-    }
+    let setup = args.model.load()?;
+    let (mut scenario, base) = (setup.scenario, *setup.model.params());
+    scenario.apply(&Overrides {
+        duration: args.duration,
+        ..Overrides::default()
+    })?;
     if base.get(&args.param).is_none() {
         bail!("--param `{}`: {}", args.param, unknown_reason(&args.param));
     }
@@ -206,9 +158,9 @@ pub fn run(args: Args) -> Result<ExitCode> {
     });
     progress.finish_and_clear();
 
-    ensure_dir(&args.out)?;
-    let csv_path = args.out.join("sweep.csv");
-    write_csv(&csv_path, &args.param, &values, &results)?;
+    let out = Staged::begin(&args.out)?;
+    write_csv(&out.path("sweep.csv"), &args.param, &values, &results)?;
+    let csv_path = out.final_path("sweep.csv");
     println!(
         "sweep of {} over {} values, scenario {} ({} s each), {} jobs",
         args.param,
@@ -237,8 +189,15 @@ pub fn run(args: Args) -> Result<ExitCode> {
         .zip(&results)
         .filter_map(|(v, r)| r.as_ref().ok().and_then(|f| f[figure]).map(|y| (*v, y)))
         .collect();
-    let png = args.out.join("sweep.png");
-    match plot(&png, &args.param, FIGURES[figure], &points) {
+    let plotted = plot(
+        &out.path("sweep.png"),
+        &args.param,
+        FIGURES[figure],
+        &points,
+    );
+    let png = out.final_path("sweep.png");
+    out.commit()?;
+    match plotted {
         Ok(()) => println!("plot            {}", png.display()),
         Err(e) => eprintln!("halfcar: warning: no plot: {e:#}"),
     }

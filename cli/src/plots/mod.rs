@@ -17,9 +17,14 @@ mod series;
 mod tests;
 
 pub use bode::{bode, BodeCurve};
-pub use car::{car_pose, car_pose_on_road, mode_scale, mode_shape, CarPoints};
+pub use car::{car_pose, car_pose_on_road, mode_scale, mode_shape};
 pub use run::run_pictures;
-pub use series::{crossing_time, decimate, time_series, time_series_compare, time_series_with};
+pub use series::time_series_with;
+#[cfg(test)]
+pub use {
+    car::CarPoints,
+    series::{time_series, time_series_compare},
+};
 
 use anyhow::{bail, Result};
 use std::sync::OnceLock;

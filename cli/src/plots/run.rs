@@ -1,9 +1,9 @@
 //! The set of pictures a run writes (`halfcar simulate`).
 
 use super::{car_pose_on_road, time_series_with};
-use crate::trace::Trace;
 use anyhow::Result;
 use halfcar_core::{Model, NQ};
+use halfcar_sim::trace::Trace;
 use std::path::{Path, PathBuf};
 
 /// Time series of `trace` (see [`super::time_series`]) and the car at the

@@ -6,8 +6,8 @@
 use super::figure::{
     colour, legend_corner, padded_range, save_png, save_svg, text, ticks, Draw, DrawResult, Fonts,
 };
-use crate::trace::Trace;
 use anyhow::{bail, Context, Result};
+use halfcar_sim::trace::Trace;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
@@ -417,12 +417,14 @@ fn figures(
 /// `normal_forces` [N], `beta_R` (rear link angle [deg]), `pitch` [deg],
 /// `overview` (all in one) and, for runs longer than 10 s, `overview_start`
 /// (the first 5 s, where the transients are). Returns the files written.
+#[cfg(test)]
 pub fn time_series(trace: &Trace, out_dir: &Path, prefix: &str) -> Result<Vec<PathBuf>> {
     time_series_with(&[("", trace)], out_dir, prefix, "")
 }
 
 /// The same figures comparing several traces, one colour per trace, labelled
 /// by the given names (e.g. `[("wings off", &a), ("wings on", &b)]`).
+#[cfg(test)]
 pub fn time_series_compare(
     traces: &[(&str, &Trace)],
     out_dir: &Path,

@@ -8,12 +8,12 @@
 use super::car::{draw_car_for_test, TIRE};
 use super::figure::colour;
 use super::*;
-use crate::commands::common::{build_plant, PlantKind};
-use crate::commands::simulate::run_plant;
-use crate::scenario::Scenario;
-use crate::trace::Trace;
 use halfcar_core::coords::{BETA_F, NQ, THETA_F, X_F};
 use halfcar_core::{Model, Params, State};
+use halfcar_sim::record::Recorder;
+use halfcar_sim::run::{plant_for, Crossing, SPEED_80_KMH};
+use halfcar_sim::trace::Trace;
+use halfcar_sim::Scenario;
 use image::{Rgb, RgbImage};
 use std::collections::HashSet;
 use std::path::{Path, PathBuf};
@@ -78,14 +78,7 @@ fn model(wings: bool) -> Model {
 }
 
 fn equilibrium_q(model: &Model) -> [f64; NQ] {
-    model
-        .equilibrium(
-            &halfcar_core::equilibrium::initial_position(),
-            &Default::default(),
-        )
-        .unwrap()
-        .state
-        .q
+    model.static_equilibrium().unwrap().state.q
 }
 
 /// A standing start of `duration` s (long enough to pass 80 km/h at 2.8 s).
@@ -94,11 +87,18 @@ fn run(wings: bool, duration: f64) -> (Trace, Option<f64>) {
     scenario.duration = duration;
     scenario.wings = wings;
     let m = model(wings);
-    let initial = scenario.initial_state(&m).unwrap();
-    let input0 = scenario.input(&m, 0.0, &initial);
-    let mut plant = build_plant(PlantKind::Nonlinear, &m, &scenario, initial, input0).unwrap();
-    let r = run_plant(plant.as_mut(), &m, &scenario, 1).unwrap();
-    (r.trace, r.time_to_80kmh)
+    let mut plant = plant_for(&m, &scenario).unwrap();
+    let mut recorder = Recorder::new(scenario.steps(), 1, None).unwrap();
+    let mut crossing = Crossing::new(SPEED_80_KMH);
+    halfcar_sim::run(
+        &mut plant,
+        &m,
+        &scenario,
+        &mut [&mut recorder, &mut crossing],
+    )
+    .unwrap();
+    recorder.finish().unwrap();
+    (recorder.trace, crossing.time)
 }
 
 #[test]

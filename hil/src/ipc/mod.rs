@@ -13,7 +13,6 @@
 //!
 //! `ipc::Service` ports are `!Send`: open them on the thread that uses them.
 
-pub mod csvlog;
 pub mod gate;
 pub mod payload;
 pub mod services;

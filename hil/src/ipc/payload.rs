@@ -3,6 +3,7 @@
 //! struct or a Python `ctypes.Structure` with the same fields opens the same
 //! service. Offsets are checked in the tests below and listed in docs/ipc.md.
 
+use halfcar_core::record::{self, ROW_LEN};
 use halfcar_core::{Input, Outputs, Plant, State, NQ, NS, NU, N_CHANNELS};
 use iceoryx2::prelude::ZeroCopySend;
 
@@ -16,9 +17,6 @@ pub const FLAG_LOCK_STEP: u32 = 1 << 2;
 pub const FLAG_STEP_ERROR: u32 = 1 << 3;
 /// `StateSample::flags` (lock-step response): the request's input was rejected, no step taken.
 pub const FLAG_INPUT_REJECTED: u32 = 1 << 4;
-
-/// Columns of a recorded row: output channels, q, q̇, s, u (the order of `trace::Trace`).
-pub const ROW_LEN: usize = N_CHANNELS + 2 * NQ + NS + NU;
 
 /// The car after one model step. Service `<prefix>/state`.
 #[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
@@ -135,7 +133,7 @@ impl StateSample {
 
     /// Fill the model part (step, time, state, input, outputs) from `plant`.
     /// No allocation.
-    pub fn set_model(&mut self, plant: &dyn Plant, input: &Input) {
+    pub fn set_model(&mut self, plant: &impl Plant, input: &Input) {
         let state = plant.state();
         let out: &Outputs = plant.outputs();
         self.step = out.step;
@@ -164,28 +162,11 @@ impl StateSample {
             .map(|i| self.outputs[i])
     }
 
-    /// One recorded row in `trace::Trace` column order (channels, q, q̇, s, u),
-    /// so that a client's CSV lines up with `halfcar simulate`'s.
+    /// The record row (`halfcar_core::record`: channels, q, q̇, s, u), the
+    /// columns of `halfcar simulate`'s CSV.
     pub fn row(&self) -> [f64; ROW_LEN] {
-        let mut row = [0.0; ROW_LEN];
-        let parts: [&[f64]; 5] = [&self.outputs, &self.q, &self.qd, &self.s, &self.input];
-        let mut i = 0;
-        for part in parts {
-            row[i..i + part.len()].copy_from_slice(part);
-            i += part.len();
-        }
-        row
+        record::row(&self.outputs, &self.state(), &Input::from_array(self.input))
     }
-}
-
-/// CSV header of `StateSample::row`, identical to `halfcar simulate`'s.
-pub fn csv_header() -> Vec<String> {
-    let t = crate::trace::Trace::new();
-    t.names
-        .iter()
-        .zip(&t.units)
-        .map(|(n, u)| format!("{n} [{u}]"))
-        .collect()
 }
 
 #[cfg(test)]
@@ -214,17 +195,15 @@ mod tests {
     }
 
     #[test]
-    fn row_matches_the_trace_columns() {
-        assert_eq!(csv_header().len(), ROW_LEN);
+    fn row_is_the_record_row() {
         let mut s = StateSample::ZERO;
         s.outputs[0] = 1.5;
         s.q[0] = 2.5;
         s.input[5] = 3.5;
         let row = s.row();
-        let names = crate::trace::Trace::new().names;
-        let at = |n: &str| row[names.iter().position(|x| x == n).unwrap()];
+        let at = |n: &str| row[record::column_index(n).unwrap()];
         assert_eq!(at("time"), 1.5);
         assert_eq!(at("q.theta_f"), 2.5);
-        assert_eq!(row[ROW_LEN - 1], 3.5);
+        assert_eq!(at("u.eta_dot_R"), 3.5);
     }
 }

@@ -1,15 +1,12 @@
-//! Real-time plumbing for `halfcar run`: the monotonic clock and absolute
-//! sleeps (`clock`), scheduling,
-//! CPU affinity and locked memory (`sched`), the period grid with its overrun
-//! policy (`pacer`), latency histograms (`stats`) and the Ctrl-C/SIGTERM stop
-//! flag (`signals`), and the loop body that joins model, inputs and ports
-//! (`cycle`).
+//! Real-time plumbing: the monotonic clock and absolute sleeps (`clock`),
+//! scheduling, CPU affinity and locked memory (`sched`), the period grid
+//! with its overrun policy (`pacer`), latency histograms (`stats`) and the
+//! Ctrl-C/SIGTERM stop flag (`signals`).
 //!
 //! Nothing here allocates after construction; every function that the loop
 //! calls per cycle is a system call or plain arithmetic.
 
 pub mod clock;
-pub mod cycle;
 pub mod pacer;
 pub mod sched;
 pub mod signals;

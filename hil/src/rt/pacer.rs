@@ -12,7 +12,7 @@
 //!   (counted as slipped) so that a frozen VM does not cause an endless burst.
 
 /// What to do with missed periods.
-#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum OverrunPolicy {
     /// Drop missed periods; simulated time slips.
@@ -20,6 +20,19 @@ pub enum OverrunPolicy {
     Skip,
     /// Run missed periods back to back; simulated time stays on the wall clock.
     CatchUp,
+}
+
+impl OverrunPolicy {
+    /// Both policies.
+    pub const ALL: [OverrunPolicy; 2] = [OverrunPolicy::Skip, OverrunPolicy::CatchUp];
+
+    /// Name on the command line and in summaries.
+    pub const fn name(self) -> &'static str {
+        match self {
+            OverrunPolicy::Skip => "skip",
+            OverrunPolicy::CatchUp => "catch-up",
+        }
+    }
 }
 
 /// Counts kept by the pacer.

@@ -11,8 +11,8 @@ use crate::ipc::payload::{
 use crate::ipc::services::{ModelPorts, StepServer};
 use crate::rt::clock::now_ns;
 use crate::rt::stats::Latency;
-use crate::scenario::Scenario;
-use halfcar_core::{Input, Model, Plant};
+use halfcar_core::{AnyPlant, Input, Model, Plant};
+use halfcar_sim::Scenario;
 
 /// Per-cycle timing and counts.
 #[derive(Default)]
@@ -36,7 +36,7 @@ pub type LogProducer<'q> = heapless::spsc::Producer<'q, StateSample>;
 
 /// Everything one period needs.
 pub struct Cycle<'q> {
-    pub plant: Box<dyn Plant + Send>,
+    pub plant: AnyPlant,
     pub model: Model,
     pub scenario: Scenario,
     pub gate: InputGate,
@@ -56,7 +56,7 @@ pub struct Cycle<'q> {
 impl<'q> Cycle<'q> {
     /// A cycle at the plant's current state; `input0` is the input in effect.
     pub fn new(
-        plant: Box<dyn Plant + Send>,
+        plant: AnyPlant,
         model: Model,
         scenario: Scenario,
         gate: InputGate,
@@ -65,7 +65,7 @@ impl<'q> Cycle<'q> {
         input0: &Input,
     ) -> Cycle<'q> {
         let mut sample = StateSample::ZERO;
-        sample.set_model(plant.as_ref(), input0);
+        sample.set_model(&plant, input0);
         Cycle {
             plant,
             model,
@@ -127,7 +127,7 @@ impl<'q> Cycle<'q> {
             } else {
                 flags &= !FLAG_STEP_ERROR;
             }
-            self.sample.set_model(self.plant.as_ref(), &input);
+            self.sample.set_model(&self.plant, &input);
             self.sample.flags = flags;
             self.sample.input_seq = input_seq;
             let last = i + 1 == self.steps_per_period;
@@ -157,7 +157,7 @@ impl<'q> Cycle<'q> {
                         flags |= FLAG_STEP_ERROR;
                         break;
                     }
-                    self.sample.set_model(self.plant.as_ref(), &input);
+                    self.sample.set_model(&self.plant, &input);
                     self.sample.flags = flags | FLAG_CLIENT_INPUT;
                     self.sample.input_seq = req.input.seq;
                     self.publish(self.log_every_step);

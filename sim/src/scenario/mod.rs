@@ -11,10 +11,25 @@ pub mod road;
 pub use drive::{Drive, DriveRow, TableMode};
 pub use road::{Road, RoadTable};
 
-use crate::commands::common::PlantKind;
 use anyhow::{Context, Result};
-use halfcar_core::{equilibrium, Input, Model, State, StepConfig, NQ};
+use halfcar_core::PlantKind;
+use halfcar_core::{Input, Integrator, Model, State, StepConfig, NQ};
 use std::path::PathBuf;
+
+/// Settings a command line may put over a scenario's.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Overrides {
+    /// Simulated duration [s].
+    pub duration: Option<f64>,
+    /// Model step [s].
+    pub dt: Option<f64>,
+    /// Integrator substeps per step.
+    pub substeps: Option<u32>,
+    /// Integrator of the nonlinear model.
+    pub integrator: Option<Integrator>,
+    /// Which model advances the car.
+    pub model: Option<PlantKind>,
+}
 
 /// How the run starts.
 #[derive(Clone, Debug, PartialEq)]
@@ -69,6 +84,32 @@ impl Scenario {
         }
     }
 
+    /// Put `o` over this scenario's settings and check the result; errors
+    /// name the command-line option.
+    pub fn apply(&mut self, o: &Overrides) -> Result<()> {
+        if let Some(d) = o.duration {
+            if !(d.is_finite() && d > 0.0) {
+                anyhow::bail!("--duration must be a positive number of seconds, not {d}");
+            }
+            self.duration = d;
+        }
+        if let Some(dt) = o.dt {
+            self.step.dt = dt;
+        }
+        if let Some(n) = o.substeps {
+            self.step.substeps = n;
+        }
+        if let Some(i) = o.integrator {
+            self.step.integrator = i;
+        }
+        if let Some(kind) = o.model {
+            self.model = kind;
+        }
+        self.step
+            .validate()
+            .map_err(|e| anyhow::anyhow!("--dt/--substeps: {e}"))
+    }
+
     /// Number of steps to cover `duration`.
     pub fn steps(&self) -> u64 {
         (self.duration / self.step.dt).round().max(0.0) as u64
@@ -85,7 +126,7 @@ impl Scenario {
             }
             Initial::Equilibrium => {
                 let eq = model
-                    .equilibrium(&equilibrium::initial_position(), &Default::default())
+                    .static_equilibrium()
                     .map_err(|e| anyhow::anyhow!("{e}"))
                     .context("cannot start from the static equilibrium")?;
                 Ok(eq.state)

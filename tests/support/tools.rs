@@ -1,6 +1,5 @@
-//! Helpers for the tests that need a tool outside cargo (QEMU, a C compiler,
-//! Python with FMPy): the skip-or-fail rule and processes with a watchdog.
-#![allow(dead_code)]
+//! External tools and commands with a time limit (QEMU, a C compiler,
+//! Python with FMPy, nested cargo builds).
 
 use std::io::Read;
 use std::path::{Path, PathBuf};
@@ -10,16 +9,6 @@ use std::time::{Duration, Instant};
 /// The workspace root.
 pub fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-/// A missing tool: fail under CI (`CI` set), else print `SKIPPED` and let
-/// the test return. Returns `false` so callers can `if !tool(...) { return }`.
-pub fn missing(reason: &str) -> bool {
-    if std::env::var_os("CI").is_some() {
-        panic!("required tool missing under CI: {reason}");
-    }
-    eprintln!("SKIPPED: {reason}");
-    false
 }
 
 /// True if `program args` runs and exits 0.

@@ -1,7 +1,6 @@
 //! Helpers for the real-time/IPC integration tests: child processes that are
 //! killed when the test ends or hangs, their output collected line by line,
 //! unique service prefixes, bounded waits.
-#![allow(dead_code)]
 
 use std::io::{BufRead, BufReader, Read};
 use std::process::{Child, Command, Stdio};
@@ -112,7 +111,7 @@ impl Proc {
     /// `halfcar` with `args`.
     pub fn halfcar(dog: &Watchdog, label: &str, args: &[&str]) -> Proc {
         let args: Vec<String> = args.iter().map(|s| s.to_string()).collect();
-        Proc::spawn(dog, label, &halfcar_suite::halfcar_bin(), &args)
+        Proc::spawn(dog, label, &crate::halfcar_bin(), &args)
     }
 
     pub fn pid(&self) -> u32 {

@@ -1,0 +1,221 @@
+//! Serving the model: the clocked loop (a period on an absolute-deadline
+//! grid) and the lock-step loop (a step only when a client asks), each on
+//! a real-time thread of its own; see docs/realtime.md and docs/ipc.md.
+//!
+//! Two threads: the real-time thread owns the plant and every iceoryx2 port
+//! (ports are `!Send`) and runs `cycle::Cycle`; the calling thread drains a
+//! lock-free queue from it and hands each sample to a `SampleSink` (CSV,
+//! status line), so slow work never runs on the loop.
+
+pub mod cycle;
+
+use crate::ipc::gate::InputGate;
+use crate::ipc::payload::StateSample;
+use crate::ipc::services::{self, ModelPorts, Names};
+use crate::rt::clock::{now_ns, wait_until};
+use crate::rt::pacer::{OverrunCounts, OverrunPolicy, Pacer};
+use crate::rt::{sched, signals};
+use anyhow::{Context, Result};
+use cycle::{Cycle, CycleStats};
+use halfcar_core::{AnyPlant, Input, Model};
+use halfcar_sim::Scenario;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+
+/// Capacity of the queue from the real-time thread to the sink [samples].
+pub const LOG_QUEUE: usize = 4096;
+
+/// How to serve (validated by the caller).
+#[derive(Clone, Debug)]
+pub struct Settings {
+    /// Service names.
+    pub names: Names,
+    /// Loop period [ns] (clocked mode).
+    pub period_ns: u64,
+    /// Spin this long before each deadline instead of sleeping [ns].
+    pub spin_ns: u64,
+    /// Stop at this `CLOCK_MONOTONIC` time [ns], if given.
+    pub end_ns: Option<u64>,
+    /// Longest catch-up under `OverrunPolicy::CatchUp` [periods].
+    pub max_catch_up: u64,
+    /// What to do with missed periods.
+    pub overrun: OverrunPolicy,
+    /// Fail-safe after this long without valid client input [ns].
+    pub input_timeout_ns: u64,
+    /// Model steps per period.
+    pub steps_per_period: u32,
+    /// Serve step requests instead of running on the clock.
+    pub lock_step: bool,
+    /// SCHED_FIFO priority of the loop thread.
+    pub priority: Option<i32>,
+    /// CPU to pin the loop thread to.
+    pub cpu: Option<usize>,
+    /// Lock memory and prefault the stack.
+    pub lock_memory: bool,
+    /// Hold `/dev/cpu_dma_latency` at 0 µs during a clocked run.
+    pub hold_dma_latency: bool,
+    /// Hand every published sample to the sink (else the last of each period).
+    pub log_every_step: bool,
+}
+
+/// What a served run did.
+pub struct Report {
+    /// Timing and counts of the loop.
+    pub stats: CycleStats,
+    /// Overruns (clocked mode).
+    pub overruns: OverrunCounts,
+    /// The last sample published.
+    pub last: StateSample,
+    /// Dead iceoryx2 nodes cleaned up at the start.
+    pub cleaned: usize,
+    /// Real-time settings that were refused (the run went on).
+    pub warnings: Vec<String>,
+}
+
+/// Where the samples of the loop go, on the calling thread.
+pub trait SampleSink {
+    /// One sample from the loop's queue.
+    fn sample(&mut self, sample: &StateSample) -> Result<()>;
+    /// About every 2 ms while the loop runs, after the queue was drained.
+    fn tick(&mut self) -> Result<()> {
+        Ok(())
+    }
+}
+
+/// Serve `plant` (started at the scenario's initial state with `input0` in
+/// effect) until the duration ends or a stop signal comes.
+pub fn serve(
+    plant: AnyPlant,
+    model: Model,
+    scenario: &Scenario,
+    input0: Input,
+    settings: &Settings,
+    sink: &mut dyn SampleSink,
+) -> Result<Report> {
+    signals::install();
+    let mut queue: Box<heapless::spsc::Queue<StateSample, LOG_QUEUE>> =
+        Box::new(heapless::spsc::Queue::new());
+    let (producer, mut consumer) = queue.split();
+    let done = AtomicBool::new(false);
+    let gate = InputGate::new(scenario.step.limits, settings.input_timeout_ns);
+
+    // Held for the whole run: the PM QoS request ends when the file closes.
+    let _dma_latency = if settings.hold_dma_latency && !settings.lock_step {
+        sched::hold_cpu_dma_latency(0)
+            .map_err(|w| eprintln!("halfcar: warning: {w}"))
+            .ok()
+    } else {
+        None
+    };
+    std::thread::scope(|scope| -> Result<Report> {
+        let rt = std::thread::Builder::new()
+            .name("halfcar-rt".into())
+            .stack_size(8 << 20)
+            .spawn_scoped(scope, || {
+                let result = (|| {
+                    let warnings =
+                        sched::make_realtime(settings.priority, settings.cpu, settings.lock_memory);
+                    for w in &warnings {
+                        eprintln!("halfcar: warning: {w}");
+                    }
+                    let (ports, cleaned) = ModelPorts::open(&settings.names)?;
+                    if cleaned > 0 {
+                        eprintln!("halfcar: cleaned up {cleaned} dead iceoryx2 node(s)");
+                    }
+                    let mut cycle = Cycle::new(
+                        plant,
+                        model,
+                        scenario.clone(),
+                        gate,
+                        ports,
+                        settings.steps_per_period,
+                        &input0,
+                    );
+                    cycle.log_every_step = settings.log_every_step;
+                    cycle.log = Some(producer);
+                    let overruns = if settings.lock_step {
+                        lock_step_loop(&mut cycle, settings)?
+                    } else {
+                        clocked_loop(&mut cycle, settings)
+                    };
+                    Ok(Report {
+                        last: *cycle.sample(),
+                        stats: std::mem::take(&mut cycle.stats),
+                        overruns,
+                        cleaned,
+                        warnings,
+                    })
+                })();
+                done.store(true, Ordering::SeqCst);
+                result
+            })
+            .context("cannot start the real-time thread")?;
+
+        loop {
+            let finished = done.load(Ordering::SeqCst);
+            while let Some(sample) = consumer.dequeue() {
+                sink.sample(&sample)?;
+            }
+            sink.tick()?;
+            if finished {
+                break;
+            }
+            std::thread::sleep(Duration::from_millis(2));
+        }
+        rt.join()
+            .map_err(|_| anyhow::anyhow!("the real-time thread panicked"))?
+    })
+}
+
+/// The wall-clock loop: wait for each deadline, run the period, apply the
+/// overrun policy.
+fn clocked_loop(cycle: &mut Cycle, settings: &Settings) -> OverrunCounts {
+    cycle.publish_current();
+    let mut pacer = Pacer::new(
+        now_ns(),
+        settings.period_ns,
+        settings.overrun,
+        settings.max_catch_up,
+    );
+    loop {
+        let deadline = pacer.deadline();
+        if signals::stop_requested() || settings.end_ns.is_some_and(|end| deadline > end) {
+            break;
+        }
+        let woke = wait_until(deadline, settings.spin_ns);
+        cycle.stats.wake.record(woke - deadline);
+        cycle.period(woke);
+        let extra = pacer.advance(now_ns());
+        cycle.overruns = pacer.counts().overruns;
+        for _ in 0..extra {
+            cycle.period(now_ns());
+        }
+    }
+    pacer.counts()
+}
+
+/// Lock-step: serve step requests until stopped. Spins while requests keep
+/// coming (for a low round-trip time), sleeps 100 µs between polls after
+/// 1 ms without one.
+fn lock_step_loop(cycle: &mut Cycle, settings: &Settings) -> Result<OverrunCounts> {
+    let server = services::step_service(&cycle.ports.node, &settings.names)?
+        .server_builder()
+        .create()
+        .map_err(|e| anyhow::anyhow!("cannot create the lock-step server: {e:?}"))?;
+    cycle.publish_current();
+    let mut last_request = now_ns();
+    loop {
+        let now = now_ns();
+        if signals::stop_requested() || settings.end_ns.is_some_and(|end| now > end) {
+            break;
+        }
+        if cycle.serve(&server) > 0 {
+            last_request = now_ns();
+        } else if now - last_request > 1_000_000 {
+            std::thread::sleep(Duration::from_micros(100));
+        } else {
+            std::hint::spin_loop();
+        }
+    }
+    Ok(OverrunCounts::default())
+}
