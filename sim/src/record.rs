@@ -5,7 +5,10 @@
 //! batches of rows through a bounded channel (the run waits only when the
 //! writer is a whole queue behind), so the run and the formatting share the
 //! machine's cores. Memory is bounded whatever the duration. The header is
-//! `name [unit]` per column; numbers are Rust's shortest round-trip form.
+//! `name [unit]` per column; every number is written in the shortest form
+//! that reads back to the same bits (integers without a fraction, e.g. the
+//! step count; others as `ryu` prints them, e.g. `0.001`, `1.5e-7`; `NaN`,
+//! `inf`, `-inf`), so equal text means equal bits.
 
 use crate::output::temporary_beside;
 use crate::run::Observer;
@@ -34,13 +37,32 @@ pub fn csv_header() -> String {
 
 /// Write one row as a CSV line.
 pub fn write_csv_row(out: &mut impl Write, row: &[f64]) -> std::io::Result<()> {
-    for (i, v) in row.iter().enumerate() {
+    let mut float = ryu::Buffer::new();
+    let mut int = itoa::Buffer::new();
+    for (i, &v) in row.iter().enumerate() {
         if i > 0 {
             out.write_all(b",")?;
         }
-        write!(out, "{v}")?;
+        out.write_all(number(v, &mut float, &mut int).as_bytes())?;
     }
     out.write_all(b"\n")
+}
+
+/// The text of one value: a whole number below 2^53 without a fraction
+/// (keeping `-0` apart from `0`), anything else in ryu's shortest form.
+fn number<'a>(v: f64, float: &'a mut ryu::Buffer, int: &'a mut itoa::Buffer) -> &'a str {
+    const EXACT: f64 = 9_007_199_254_740_992.0; // 2^53
+    if v == v.trunc() && v.abs() < EXACT && !(v == 0.0 && v.is_sign_negative()) {
+        int.format(v as i64)
+    } else if v.is_finite() {
+        float.format_finite(v)
+    } else if v.is_nan() {
+        "NaN"
+    } else if v > 0.0 {
+        "inf"
+    } else {
+        "-inf"
+    }
 }
 
 /// A CSV file of record rows, written by its own thread under a temporary
@@ -192,6 +214,31 @@ impl Recorder {
     pub fn finish(&mut self) -> Result<Option<PathBuf>> {
         self.trace.finish();
         self.csv.take().map(CsvRows::finish).transpose()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_read_back_to_the_same_bits() {
+        let values = [
+            0.0, -0.0, 1.0, -3.0, 60000.0, 0.001, 1e-7, -2.5e-300, 1.234_567_890_123_456_7e20,
+            f64::MIN_POSITIVE, f64::MAX, 9_007_199_254_740_993.0, f64::NAN, f64::INFINITY,
+            f64::NEG_INFINITY, std::f64::consts::PI,
+        ];
+        let mut line = Vec::new();
+        write_csv_row(&mut line, &values).unwrap();
+        let text = String::from_utf8(line).unwrap();
+        assert!(text.starts_with("0,-0.0,1,-3,60000,0.001,1e-7,"), "{text}");
+        for (field, v) in text.trim_end().split(',').zip(values) {
+            let back: f64 = field.parse().unwrap();
+            assert!(
+                back.to_bits() == v.to_bits() || (v.is_nan() && back.is_nan()),
+                "{v:e} written as {field}"
+            );
+        }
     }
 }
 
