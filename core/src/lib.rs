@@ -28,8 +28,10 @@
 #![deny(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod bounds;
 pub mod coords;
 pub mod equilibrium;
+pub mod events;
 pub mod frf;
 pub mod integrator;
 pub mod linear;
@@ -42,8 +44,10 @@ pub mod record;
 pub mod simulator;
 pub mod state;
 
+pub use bounds::{OutOfBounds, StabilityHint, StateBounds};
 pub use coords::{Axle, NQ, NS, NU, NZ};
 pub use equilibrium::{Equilibrium, EquilibriumError, EquilibriumOptions, Stability};
+pub use events::Events;
 pub use integrator::Integrator;
 pub use linear::{LinearPlant, Linearization, LinearizeError};
 pub use model::{
@@ -53,5 +57,5 @@ pub use model::{
 pub use outputs::{Channel, Outputs, N_CHANNELS};
 pub use params::{ParamError, Params};
 pub use plant::{AnyPlant, PlantError, PlantKind};
-pub use simulator::{Plant, Simulator, StepConfig, StepError};
+pub use simulator::{Plant, Simulator, StepConfig, StepError, MAX_RUN_STEPS};
 pub use state::{Input, InputError, InputErrorKind, InputLimits, State};

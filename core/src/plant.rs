@@ -2,10 +2,11 @@
 //! time without a heap (`no_std`, no `alloc`): the one plant factory of the
 //! host loop, the C ABI and the FMU.
 
+use crate::events::Events;
 use crate::linear::{LinearPlant, LinearizeError};
 use crate::model::Model;
 use crate::outputs::Outputs;
-use crate::simulator::{Plant, Simulator, StepConfig, StepError};
+use crate::simulator::{check_start, Plant, Simulator, StepConfig, StepError};
 use crate::state::{Input, State};
 use core::fmt;
 
@@ -95,6 +96,7 @@ impl AnyPlant {
                 AnyPlant::Nonlinear(Simulator::new(*model, config, state, input)?)
             }
             PlantKind::Linear => {
+                check_start(&state, &config.bounds)?;
                 let lin = model
                     .linearize_at_equilibrium()
                     .map_err(PlantError::Linearize)?;
@@ -114,6 +116,7 @@ impl AnyPlant {
     /// Restart at `state` with `input` in effect, the clock at `time` [s].
     /// On `Err` nothing changes.
     pub fn reset(&mut self, state: State, input: Input, time: f64) -> Result<(), StepError> {
+        check_start(&state, &self.config().bounds)?;
         match self {
             AnyPlant::Nonlinear(p) => p.reset(state, input, time),
             AnyPlant::Linear(p) => p.reset(state, input, time),
@@ -163,6 +166,13 @@ impl Plant for AnyPlant {
         match self {
             AnyPlant::Nonlinear(p) => p.config(),
             AnyPlant::Linear(p) => p.config(),
+        }
+    }
+
+    fn events(&self) -> Events {
+        match self {
+            AnyPlant::Nonlinear(p) => p.events(),
+            AnyPlant::Linear(p) => p.events(),
         }
     }
 }

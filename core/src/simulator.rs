@@ -4,10 +4,16 @@
 //!
 //! Guarantees: `step` never allocates, never panics and never reads a clock.
 //! If it returns `Err`, the state, time and outputs are exactly as before.
+//! A step never returns a state beyond `StepConfig::bounds` (a diverging
+//! integration is refused as `StepError::OutOfBounds`, naming the entry
+//! and the integrator's stability limit), so every output is finite.
 //! Outputs are assembled when first asked for after a step (from the
 //! evaluation the step already made), so callers that read them only every
 //! few steps do not pay for the rest.
 
+use crate::bounds::{first_violation, stiffest_mode, OutOfBounds, StabilityHint, StateBounds};
+use crate::coords::{NZ, THETA_F};
+use crate::events::Events;
 use crate::integrator::{advance_by, Integrator, Rate};
 use crate::model::{ContactLaw, DynamicsError, Evaluation, Model};
 use crate::outputs::Outputs;
@@ -27,7 +33,22 @@ pub struct StepConfig {
     pub integrator: Integrator,
     /// Inputs beyond these are refused.
     pub limits: InputLimits,
+    /// States beyond these are refused (a start state, or a step's result).
+    pub bounds: StateBounds,
 }
+
+/// Smallest step and substep [s]: a smaller one only adds rounding (the
+/// stiffest mode of the defaults has a period of ≈ 9 ms) and makes a
+/// second of simulated time cost more than ten million steps.
+pub const MIN_DT: f64 = 1e-7;
+/// Largest step [s] (the linear plant is exact at any step; the explicit
+/// integrators are bounded further by `StepConfig::validate_for`).
+pub const MAX_DT: f64 = 1.0;
+/// Most substeps per step.
+pub const MAX_SUBSTEPS: u32 = 10_000;
+/// Most steps of one run (`StepConfig::steps_for`): 1e9 steps are 11.6
+/// days of simulated time at 1 kHz and ≈ 10 minutes of RK4 steps here.
+pub const MAX_RUN_STEPS: u64 = 1_000_000_000;
 
 impl Default for StepConfig {
     fn default() -> Self {
@@ -36,18 +57,28 @@ impl Default for StepConfig {
             substeps: 1,
             integrator: Integrator::Rk4,
             limits: InputLimits::default(),
+            bounds: StateBounds::default(),
         }
     }
 }
 
 impl StepConfig {
-    /// Check the settings: `0 < dt ≤ 1 s`, `1 ≤ substeps ≤ 10000`.
+    /// Check the settings, independently of the model and the method:
+    /// `MIN_DT ≤ dt ≤ MAX_DT` (1e-7 … 1 s), `1 ≤ substeps ≤ MAX_SUBSTEPS`,
+    /// substep `dt / substeps ≥ MIN_DT`, limits and bounds finite and > 0.
     pub fn validate(&self) -> Result<(), StepError> {
-        if !(self.dt.is_finite() && self.dt > 0.0 && self.dt <= 1.0) {
-            return Err(StepError::Config("dt must be finite, > 0 and <= 1 s"));
+        if !(self.dt.is_finite() && self.dt >= MIN_DT && self.dt <= MAX_DT) {
+            return Err(StepError::Config(
+                "dt must be finite and between 1e-7 s and 1 s",
+            ));
         }
-        if self.substeps == 0 || self.substeps > 10_000 {
+        if self.substeps == 0 || self.substeps > MAX_SUBSTEPS {
             return Err(StepError::Config("substeps must be between 1 and 10000"));
+        }
+        if self.substep() < MIN_DT {
+            return Err(StepError::Config(
+                "the substep dt / substeps must be at least 1e-7 s",
+            ));
         }
         let l = &self.limits;
         if [l.max_torque, l.max_road_height, l.max_road_rate]
@@ -56,7 +87,53 @@ impl StepConfig {
         {
             return Err(StepError::Config("input limits must be finite and > 0"));
         }
+        if !self.bounds.is_valid() {
+            return Err(StepError::Config("state bounds must be finite and > 0"));
+        }
         Ok(())
+    }
+
+    /// `validate`, then the method's stability limit on `model`: the
+    /// substep of RK4 at most 2.6 / ω_max, of semi-implicit Euler 1.8 /
+    /// ω_max (ω_max from `bounds::stiffest_mode`; ≈ 3.6 ms and 2.5 ms at the
+    /// defaults); the linearly implicit Euler has none. A substep beyond it
+    /// diverges within a few steps. `StepError::Unstable` says how many
+    /// substeps would do.
+    pub fn validate_for(&self, model: &Model) -> Result<(), StepError> {
+        self.validate()?;
+        let hint = self.stability(model);
+        if hint.is_stable() {
+            Ok(())
+        } else {
+            Err(StepError::Unstable(hint))
+        }
+    }
+
+    /// The stability limit of this method and substep on `model`.
+    pub fn stability(&self, model: &Model) -> StabilityHint {
+        StabilityHint::new(
+            self.integrator,
+            self.dt,
+            self.substeps,
+            stiffest_mode(model.params()),
+        )
+    }
+
+    /// Steps of a run of `duration` [s]: `round(duration / dt)`, refused
+    /// beyond `MAX_RUN_STEPS` (a tiny `dt` would otherwise mean a run that
+    /// never ends) or for a negative or non-finite duration.
+    pub fn steps_for(&self, duration: f64) -> Result<u64, StepError> {
+        if !(duration.is_finite() && duration >= 0.0) {
+            return Err(StepError::Config("the duration must be finite and >= 0"));
+        }
+        let steps = libm::round(duration / self.dt);
+        if steps > MAX_RUN_STEPS as f64 {
+            return Err(StepError::TooManySteps {
+                steps,
+                max: MAX_RUN_STEPS,
+            });
+        }
+        Ok(steps as u64)
     }
 
     /// Integrator step `dt / substeps` [s].
@@ -77,6 +154,20 @@ pub enum StepError {
     Dynamics(DynamicsError),
     /// Bad step settings or initial state.
     Config(&'static str),
+    /// A finite state entry beyond `StepConfig::bounds`: from a step (the
+    /// integration diverged, or the motion left the model's range; with the
+    /// method's stability limit) or given as a start state.
+    OutOfBounds(OutOfBounds),
+    /// The substep exceeds the method's stability limit on this model
+    /// (`StepConfig::validate_for`).
+    Unstable(StabilityHint),
+    /// A run would take more than `max` steps (`StepConfig::steps_for`).
+    TooManySteps {
+        /// Steps it would take.
+        steps: f64,
+        /// The limit, `MAX_RUN_STEPS`.
+        max: u64,
+    },
 }
 
 impl fmt::Display for StepError {
@@ -88,6 +179,15 @@ impl fmt::Display for StepError {
             }
             StepError::Dynamics(e) => write!(f, "step refused: {e}"),
             StepError::Config(why) => write!(f, "invalid configuration: {why}"),
+            StepError::OutOfBounds(e) if e.stability.is_some() => {
+                write!(f, "step refused: {e}")
+            }
+            StepError::OutOfBounds(e) => write!(f, "state refused: {e}"),
+            StepError::Unstable(hint) => write!(f, "unstable step: {hint}"),
+            StepError::TooManySteps { steps, max } => write!(
+                f,
+                "a run of {steps:e} steps is longer than the limit of {max} steps (raise dt or shorten the run)"
+            ),
         }
     }
 }
@@ -115,6 +215,11 @@ pub trait Plant {
     }
     /// Step settings.
     fn config(&self) -> &StepConfig;
+    /// Events since the start or the last reset (overturned, airborne).
+    /// The linear plant has none: its tires never leave the road.
+    fn events(&self) -> Events {
+        Events::default()
+    }
 }
 
 /// The nonlinear model advanced by a fixed-step integrator.
@@ -133,6 +238,22 @@ pub struct Simulator {
     current: usize,
     /// Outputs at `state`, assembled on first request.
     outputs: OnceCell<Outputs>,
+    /// `config.bounds` per entry of `(q, q̇, s)`.
+    limits: [f64; NZ],
+    /// Stiffest mode [rad/s], for the stability hint of a refused step.
+    omega_max: f64,
+    events: Events,
+}
+
+/// Refuse a start state: NaN/infinite entries, then entries beyond the bounds.
+pub(crate) fn check_start(state: &State, bounds: &StateBounds) -> Result<(), StepError> {
+    if let Some(i) = state.first_non_finite() {
+        return Err(StepError::NonFiniteState(i));
+    }
+    match bounds.check(state) {
+        Some(e) => Err(StepError::OutOfBounds(e)),
+        None => Ok(()),
+    }
 }
 
 impl Simulator {
@@ -144,12 +265,19 @@ impl Simulator {
         input: Input,
     ) -> Result<Simulator, StepError> {
         config.validate()?;
-        if let Some(i) = state.first_non_finite() {
-            return Err(StepError::NonFiniteState(i));
-        }
+        check_start(&state, &config.bounds)?;
         input.check(&config.limits).map_err(StepError::Input)?;
         let eval = model.evaluate(&state, &input, ContactLaw::Unilateral)?;
+        let mut events = Events::default();
+        events.observe(
+            0.0,
+            state.q[THETA_F],
+            [eval.contacts[0].normal_force, eval.contacts[1].normal_force],
+        );
         Ok(Simulator {
+            limits: config.bounds.limits(),
+            omega_max: stiffest_mode(model.params()),
+            events,
             model,
             config,
             state,
@@ -178,8 +306,16 @@ impl Simulator {
         if !time.is_finite() {
             return Err(StepError::Config("time must be finite"));
         }
+        let mut events = Events::default();
+        let eval = &fresh.evals[fresh.current];
+        events.observe(
+            time,
+            state.q[THETA_F],
+            [eval.contacts[0].normal_force, eval.contacts[1].normal_force],
+        );
         *self = Simulator {
             start_time: time,
+            events,
             ..fresh
         };
         Ok(())
@@ -193,6 +329,29 @@ impl Simulator {
     /// The evaluation at the current state with the last input.
     pub fn evaluation(&self) -> &Evaluation {
         &self.evals[self.current]
+    }
+
+    /// The stiffest mode `ω_max` [rad/s] of the model (`bounds::stiffest_mode`).
+    pub fn stiffest_mode(&self) -> f64 {
+        self.omega_max
+    }
+
+    /// Why `next` (entry `index` NaN or beyond its bound) is refused.
+    #[cold]
+    #[inline(never)]
+    fn refusal(&self, next: &State, index: usize) -> StepError {
+        let mut e = OutOfBounds::at(index, next, &self.limits);
+        if !e.value.is_finite() {
+            return StepError::NonFiniteState(index);
+        }
+        let c = &self.config;
+        e.stability = Some(StabilityHint::new(
+            c.integrator,
+            c.dt,
+            c.substeps,
+            self.omega_max,
+        ));
+        StepError::OutOfBounds(e)
     }
 }
 
@@ -208,8 +367,8 @@ impl Plant for Simulator {
         let mut next = self.state;
         for _ in 0..self.config.substeps {
             next = advance_by(method, &self.model, &next, input, h, first.take())?;
-            if let Some(i) = next.first_non_finite() {
-                return Err(StepError::NonFiniteState(i));
+            if let Some(i) = first_violation(&self.limits, &next) {
+                return Err(self.refusal(&next, i));
             }
         }
         let scratch = 1 - self.current;
@@ -224,7 +383,15 @@ impl Plant for Simulator {
         self.state = next;
         self.steps += 1;
         self.last_input = *input;
+        let contacts = &self.evals[scratch].contacts;
+        let normal = [contacts[0].normal_force, contacts[1].normal_force];
+        let time = self.time();
+        self.events.observe(time, next.q[THETA_F], normal);
         Ok(())
+    }
+
+    fn events(&self) -> Events {
+        self.events
     }
 
     fn state(&self) -> &State {

@@ -48,6 +48,38 @@ fn no_step_of_any_integrator_allocates() {
 }
 
 #[test]
+fn a_refused_diverging_step_does_not_allocate() {
+    let model = default_model();
+    let start = equilibrium_state(&model);
+    for integrator in Integrator::ALL {
+        let config = StepConfig {
+            integrator,
+            dt: 0.5,
+            ..StepConfig::default()
+        };
+        let mut sim = Simulator::new(model, config, start, Input::default()).unwrap();
+        let mut refused = None;
+        let counts = allocation_counter::measure(|| {
+            for _ in 0..50 {
+                if let Err(e) = sim.step(&Input::rear_torque(300.0)) {
+                    refused = Some(e);
+                    break;
+                }
+                core::hint::black_box(sim.outputs());
+            }
+        });
+        assert_eq!(counts.count_total, 0, "{} allocated", integrator.name());
+        if integrator != Integrator::LinearlyImplicitEuler {
+            assert!(
+                matches!(refused, Some(halfcar_core::StepError::OutOfBounds(_))),
+                "{}: {refused:?}",
+                integrator.name()
+            );
+        }
+    }
+}
+
+#[test]
 fn the_counter_does_see_allocations() {
     // The proof above is only as good as the counter: show it counts.
     let counts = allocation_counter::measure(|| {

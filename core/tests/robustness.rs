@@ -39,7 +39,7 @@ proptest! {
             Err(e) => {
                 if valid {
                     // A valid but violent input may still be refused by the state check.
-                    prop_assert!(matches!(e, StepError::NonFiniteState(_) | StepError::Dynamics(_)));
+                    prop_assert!(matches!(e, StepError::NonFiniteState(_) | StepError::OutOfBounds(_) | StepError::Dynamics(_)));
                 }
                 prop_assert_eq!(*sim.state(), before);
                 prop_assert_eq!(*sim.outputs(), outputs_before);

@@ -266,18 +266,27 @@ impl Plant for LinearPlant {
         let mut z = self.z;
         z[NX..].copy_from_slice(&u);
         let next = self.kernel.apply(&z);
-        if let Some(i) = next[..NX].iter().position(|v| !v.is_finite()) {
-            // index in (q, q̇, s) order
-            return Err(StepError::NonFiniteState(i));
+        let mut state = self.state;
+        for i in 0..NQ {
+            state.q[i] = self.point.q[i] + next[i];
+            state.qd[i] = next[NQ + i];
+        }
+        // NaN or beyond the bounds (index in (q, q̇, s) order): refused, as
+        // by the nonlinear plant, so that every output stays finite.
+        let limits = self.config.bounds.limits();
+        if let Some(i) = crate::bounds::first_violation(&limits, &state) {
+            let e = crate::bounds::OutOfBounds::at(i, &state, &limits);
+            return Err(if e.value.is_finite() {
+                StepError::OutOfBounds(e)
+            } else {
+                StepError::NonFiniteState(i)
+            });
         }
         z[..NX].copy_from_slice(&next[..NX]);
         let acc = [next[NX], next[NX + 1], next[NX + 2]];
         let steps = self.steps + 1;
         self.outputs = OnceCell::new();
-        for i in 0..NQ {
-            self.state.q[i] = self.point.q[i] + z[i];
-            self.state.qd[i] = z[NQ + i];
-        }
+        self.state = state;
         self.z = z;
         self.accel = acc;
         self.steps = steps;
