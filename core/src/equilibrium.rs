@@ -10,8 +10,17 @@
 //! Newton's method with a finite-difference Jacobian, globalised by a
 //! backtracking line search on `½‖r‖²`, with a hard iteration cap: every
 //! start either converges or returns an error saying why.
+//!
+//! A converged point is an equilibrium of the car on its wheels only if
+//! the frame is upright (`cos θ_f > 0`) and both tires press on the road.
+//! The model has no roof or body contact, so it also balances upside down
+//! on its wheels (e.g. from `θ_f = π`): that is refused as `Overturned`,
+//! never reported as a (stable) rest state. A stall at the rounding floor
+//! of the residual (`RoundingFloor`: huge coordinates or stiffnesses make
+//! the absolute tolerance unreachable in f64) is told apart from a stall
+//! far from any solution (`Stalled`).
 
-use crate::coords::{Axle, NQ, THETA_WF};
+use crate::coords::{Axle, NQ, THETA_F, THETA_WF};
 use crate::model::{ContactLaw, Model};
 use crate::state::{Input, State};
 use core::fmt;
@@ -80,6 +89,24 @@ pub enum EquilibriumError {
     /// Converged, but a tire does not press on the road (`p ≤ 0`), so it is
     /// not an equilibrium of the unilateral contact.
     ContactOpen(Axle),
+    /// Converged with the frame upside down (`cos θ_f < 0`): the model has
+    /// no roof contact, so this balance on the wheels is not a rest state
+    /// of the car.
+    Overturned {
+        /// Frame pitch there [rad].
+        theta_f: f64,
+    },
+    /// Stalled at the rounding floor of the residual: f64 cannot resolve
+    /// the forces of this configuration to the tolerance (coordinates of
+    /// magnitude `|q|` are resolved to `ε|q|`, times the stiffnesses).
+    RoundingFloor {
+        /// Largest residual entry reached [N or N·m].
+        residual: f64,
+        /// Estimated rounding floor `max_i Σ_j |J_ij| ε max(|q_j|, 1)` [N or N·m].
+        floor: f64,
+        /// The tolerance asked for [N or N·m].
+        tolerance: f64,
+    },
     /// A residual became non-finite.
     NonFinite,
 }
@@ -96,7 +123,15 @@ impl fmt::Display for EquilibriumError {
             }
             EquilibriumError::Stalled { iteration, residual } => write!(
                 f,
-                "Newton stalled at iteration {iteration}: no step reduces the residual {residual:.3e} (a poor initial guess)"
+                "Newton stalled at iteration {iteration}: no step reduces the residual {residual:.3e} (a local minimum of the residual norm, far from an equilibrium: try another initial guess)"
+            ),
+            EquilibriumError::Overturned { theta_f } => write!(
+                f,
+                "converged to an overturned configuration (theta_f = {theta_f:.4} rad, the frame upside down): the model has no roof contact, so this is not a rest state of the car on its wheels; start nearer upright (|theta_f| < pi/2)"
+            ),
+            EquilibriumError::RoundingFloor { residual, floor, tolerance } => write!(
+                f,
+                "no equilibrium to the tolerance {tolerance:.1e}: Newton stopped at the residual {residual:.3e}, the rounding floor of this configuration (about {floor:.1e}: its coordinates and stiffnesses are so large that f64 cannot resolve the forces better); loosen the tolerance or check the parameters"
             ),
             EquilibriumError::ContactOpen(axle) => write!(
                 f,
@@ -222,10 +257,31 @@ impl Model {
                     r = rt;
                 }
                 None => {
-                    return Err(EquilibriumError::Stalled {
-                        iteration,
-                        residual: norm(&r),
-                    })
+                    // Rounding noise of each residual entry from the
+                    // resolution of the coordinates it depends on.
+                    let floor = (0..NE)
+                        .map(|i| {
+                            (0..NE)
+                                .map(|j| {
+                                    let qj = libm::fabs(q[unknown_to_coord(j)]).max(1.0);
+                                    libm::fabs(jac[(i, j)]) * f64::EPSILON * qj
+                                })
+                                .sum::<f64>()
+                        })
+                        .fold(0.0, f64::max);
+                    let residual = norm(&r);
+                    return Err(if residual <= 16.0 * floor {
+                        EquilibriumError::RoundingFloor {
+                            residual,
+                            floor,
+                            tolerance: options.tolerance,
+                        }
+                    } else {
+                        EquilibriumError::Stalled {
+                            iteration,
+                            residual,
+                        }
+                    });
                 }
             }
         }
@@ -250,6 +306,11 @@ impl Model {
             qd: [0.0; NQ],
             s,
         };
+        if libm::cos(q[THETA_F]) < 0.0 {
+            return Err(EquilibriumError::Overturned {
+                theta_f: q[THETA_F],
+            });
+        }
         let eval = self
             .evaluate(&state, &Input::default(), ContactLaw::Unilateral)
             .map_err(|_| EquilibriumError::NonFinite)?;
@@ -288,7 +349,9 @@ impl Model {
     }
 }
 
-/// Stability verdict from the stiffness matrix.
+/// Stability verdict from the stiffness matrix. Meaningful at a point from
+/// `Model::equilibrium`, which is upright with both tires loaded (it
+/// refuses overturned and unloaded configurations).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Stability {
     /// Eigenvalues of the symmetric part of `K`, ascending (mixed units:

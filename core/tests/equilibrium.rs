@@ -155,3 +155,77 @@ fn non_finite_guess_is_refused() {
         EquilibriumError::NonFiniteGuess(4)
     );
 }
+
+#[test]
+fn an_upside_down_balance_is_refused_as_overturned_never_stable() {
+    let model = default_model();
+    // The frame turned by π with the links as at the start relative to it:
+    // the model balances it on its wheels (no roof contact).
+    let mut flipped = equilibrium::initial_position();
+    flipped[THETA_F] = PI;
+    flipped[BETA_F] = PI;
+    flipped[BETA_R] = 2.0 * PI;
+    let e = model
+        .equilibrium(&flipped, &Default::default())
+        .unwrap_err();
+    assert!(
+        matches!(e, EquilibriumError::Overturned { theta_f } if theta_f.cos() < 0.0),
+        "{e:?}"
+    );
+    assert!(e.to_string().contains("overturned"), "{e}");
+    // Only θ_f = π: the front tire ends in the air, or it is overturned.
+    let mut pitched = equilibrium::initial_position();
+    pitched[THETA_F] = PI;
+    assert!(model.equilibrium(&pitched, &Default::default()).is_err());
+
+    // Random starts: ±0.5 rad and ±0.5 m about the nominal start, the frame
+    // pitch anywhere in ±4 rad. Whatever converges is upright and loaded.
+    let base = equilibrium::initial_position();
+    let mut rng = Rng(99);
+    let (mut overturned, mut upright) = (0, 0);
+    for _ in 0..300 {
+        let mut q = rng.near(&base, 0.5, 0.5);
+        q[THETA_F] = rng.uniform(-4.0, 4.0);
+        match model.equilibrium(&q, &Default::default()) {
+            Ok(eq) => {
+                assert!(eq.state.q[THETA_F].cos() > 0.0, "from {q:?}");
+                assert!(eq.normal_forces.iter().all(|n| *n > 0.0));
+                upright += 1;
+            }
+            Err(EquilibriumError::Overturned { .. }) => overturned += 1,
+            Err(_) => {}
+        }
+    }
+    assert!(
+        overturned > 0 && upright > 0,
+        "{overturned} overturned, {upright} upright"
+    );
+}
+
+#[test]
+fn huge_tires_stall_at_the_rounding_floor_and_say_so() {
+    // r0 = 1e6 m: the equilibrium lies at heights of 1e6 m, resolved to
+    // 1.2e-10 m, times the contact stiffness 1.2e5 N/m: the residual
+    // cannot go below ~1e-5 N, far above the tolerance 1e-7.
+    let model = halfcar_core::Model::new(halfcar_core::Params {
+        r0: 1e6,
+        ..Default::default()
+    })
+    .unwrap();
+    let e = model
+        .equilibrium(&equilibrium::initial_position(), &Default::default())
+        .unwrap_err();
+    match e {
+        EquilibriumError::RoundingFloor {
+            residual, floor, ..
+        } => {
+            assert!(residual > 1e-7 && residual <= 16.0 * floor, "{e:?}");
+        }
+        other => panic!("{other:?}"),
+    }
+    let text = e.to_string();
+    assert!(
+        text.contains("rounding floor") && !text.contains("poor initial guess"),
+        "{text}"
+    );
+}
