@@ -1,14 +1,14 @@
 //! A C program (tests/c/ffi_standing_start.c) linked against the static
-//! library and the header checks the error paths of the C ABI and runs the
+//! library and the header checks the error paths of the C ABI (misuse of
+//! handles, `wings` other than 0/1, unstable or tiny `dt`, resets and steps
+//! beyond the state bounds, the overturn event, names and units) and runs the
 //! standing start with the nonlinear and the linear plant; its state and
 //! outputs must equal the Rust run's bits.
 
 mod external;
 
 use external::{check, missing, root, run_with_timeout, runs};
-use halfcar_core::{
-    equilibrium, Input, LinearPlant, Model, Outputs, Params, Plant, Simulator, StepConfig,
-};
+use halfcar_core::{AnyPlant, Input, Model, Outputs, Params, Plant, PlantKind, StepConfig};
 use std::collections::HashMap;
 use std::path::PathBuf;
 use std::process::Command;
@@ -69,16 +69,20 @@ fn rust_run(
     linear: bool,
 ) -> (halfcar_core::State, [f64; halfcar_core::N_CHANNELS], f64) {
     let model = Model::new(params).expect("model");
-    let eq = model
-        .equilibrium(&equilibrium::initial_position(), &Default::default())
-        .expect("equilibrium");
-    let config = StepConfig::default();
-    let mut plant: Box<dyn Plant> = if linear {
-        let lin = model.linearize(&eq.state).expect("linearize");
-        Box::new(LinearPlant::new(&lin, config, eq.state, Input::default()).unwrap())
+    let eq = model.static_equilibrium().expect("equilibrium");
+    let kind = if linear {
+        PlantKind::Linear
     } else {
-        Box::new(Simulator::new(model, config, eq.state, Input::default()).unwrap())
+        PlantKind::Nonlinear
     };
+    let mut plant = AnyPlant::new(
+        kind,
+        &model,
+        StepConfig::default(),
+        eq.state,
+        Input::default(),
+    )
+    .unwrap();
     for _ in 0..STEPS {
         plant.step(&Input::rear_torque(300.0)).unwrap();
     }

@@ -30,7 +30,29 @@ fn checked_in_header_is_cbindgen_output() {
         "halfcar_step",
         "HALFCAR_OK",
         "HalfcarState",
+        "halfcar_coordinate_name",
+        "halfcar_channel_unit",
+        "halfcar_get_events",
+        "HALFCAR_INVALID_HANDLE",
+        "HALFCAR_OUT_OF_BOUNDS",
     ] {
         assert!(generated.contains(symbol), "header lacks {symbol}");
+    }
+    // The rules a C caller needs and cbindgen would drop with the crate doc:
+    // the coordinate order, the threading rule, the handle rule, the limits.
+    let preamble = &generated[..generated.find("#ifndef HALFCAR_H").expect("guard")];
+    for (i, name) in halfcar_core::coords::COORD_NAMES.iter().enumerate() {
+        assert!(
+            preamble.contains(&format!("{i} {name} [")),
+            "the preamble lacks coordinate {i} {name}"
+        );
+    }
+    for rule in [
+        "Threads:",
+        "not thread-safe",
+        "undefined behaviour",
+        "Limits:",
+    ] {
+        assert!(preamble.contains(rule), "the preamble lacks {rule:?}");
     }
 }

@@ -1,4 +1,34 @@
-/* halfcar C ABI: the pitch-plane formula-student car model (MODEL.md). */
+/* halfcar C ABI: the pitch-plane formula-student car model (docs/model.md).
+ *
+ * Coordinates (q and qd of HalfcarState, index: name [unit of q]):
+ *   0 theta_f [rad] frame pitch, nose up    1 x_f [m] frame centre, forward
+ *   2 y_f [m] frame centre, height          3 theta_wF [rad] front wheel
+ *   4 theta_wR [rad] rear wheel             5 theta_tF [rad] front tire belt
+ *   6 theta_tR [rad] rear tire belt         7 y_tF [m] front tire centre height
+ *   8 y_tR [m] rear tire centre height      9 beta_R [rad] rear link (~pi)
+ *  10 beta_F [rad] front link (~0)
+ * qd: the same order, per second. s: tire anchors s_F, s_R [m].
+ * Inputs (HalfcarInput, in order): T_F, T_R [N*m], eta_F, eta_R [m],
+ * eta_dot_F, eta_dot_R [m/s]. Names and units at run time:
+ * halfcar_coordinate_name/_unit, halfcar_input_name/_unit,
+ * halfcar_channel_name/_unit (static strings, NULL out of range).
+ *
+ * Threads: a handle is not thread-safe; use each from one thread at a
+ * time (distinct handles from distinct threads are fine). The message of
+ * halfcar_last_error is per thread.
+ *
+ * Handles: using a handle after halfcar_destroy is undefined behaviour in
+ * general. Detected: a call on one of the 4096 most recently destroyed
+ * handles (a second destroy included) returns HALFCAR_INVALID_HANDLE.
+ *
+ * Limits: dt in [1e-7 s, 1 s]; the nonlinear plant (RK4) also needs
+ * dt <= 2.6 / omega_max (3.6 ms at the default parameters). A step whose
+ * result, or a reset state, leaves the physical bounds is refused with
+ * HALFCAR_OUT_OF_BOUNDS and changes nothing: |speeds| <= 150 m/s, wheel
+ * and tire rates <= 3000 rad/s, frame and link rates <= 500 rad/s,
+ * |x_f|, |s| <= 1e7 m, heights <= 1e4 m, wheel angles <= 1e8 rad, frame
+ * and link angles <= 1000 rad. Inputs: |T| <= 5000 N*m, |eta| <= 1 m,
+ * |eta_dot| <= 50 m/s. */
 
 #ifndef HALFCAR_H
 #define HALFCAR_H
@@ -17,10 +47,22 @@
 // Number of tire anchors (length of `s`).
 #define HALFCAR_NS 2
 
+// Number of inputs (`halfcar_input_name`).
+#define HALFCAR_NU 6
+
 // Number of output channels (`halfcar_get_outputs`).
 #define HALFCAR_N_OUTPUTS 26
 
-// One simulation (opaque to C).
+// Event bit of `halfcar_get_events`: the frame pitched beyond ±90°.
+#define HALFCAR_EVENT_OVERTURNED 1
+
+// Event bit of `halfcar_get_events`: both tires off the road for 0.5 s.
+#define HALFCAR_EVENT_AIRBORNE 2
+
+// Destroyed handles whose memory is kept so that their use is detected.
+#define QUARANTINE 4096
+
+// One simulation (opaque to C): a magic value and the plant.
 typedef struct HalfcarSim HalfcarSim;
 
 // Result of a call: `HALFCAR_OK` (0) or one of the errors below.
@@ -29,7 +71,8 @@ typedef int32_t HalfcarStatus;
 // Which plant a simulation steps.
 typedef uint32_t HalfcarPlantKind;
 
-// The full state `z = (q, qd, s)` in MODEL.md order.
+// The full state `z = (q, qd, s)`, coordinates in the order of
+// `halfcar_coordinate_name` (see the top of this header).
 typedef struct {
   // Generalized coordinates [rad or m].
   double q[HALFCAR_NQ];
@@ -87,17 +130,29 @@ typedef struct {
 // An internal error (a Rust panic, caught at the boundary). A bug.
 #define HALFCAR_INTERNAL_ERROR 9
 
+// A state beyond the core's physical bounds: a step whose result would
+// leave them (the integration diverged; the message names the quantity
+// and a stable step) or a reset to such a state. Nothing changed.
+#define HALFCAR_OUT_OF_BOUNDS 10
+
+// The handle is not live: destroyed already (detected for the 4096 most
+// recently destroyed handles) or not made by `halfcar_create`.
+#define HALFCAR_INVALID_HANDLE 11
+
 #ifdef __cplusplus
 extern "C" {
 #endif // __cplusplus
 
 // Create a simulation of `kind` with step `dt` [s] (nonlinear: RK4, one
 // substep; linear: exact zero-order hold at the static equilibrium),
-// from the default parameters of MODEL.md with `count` overrides
+// from the default parameters of docs/model.md with `count` overrides
 // `names[i] = values[i]` (names as in `halfcar_param_name`; `"wings"` = 0
-// or 1 switches the wings). It starts at rest at MODEL.md "initial
-// position 1" at time 0 (the nonlinear plant: call `halfcar_equilibrium`
-// to settle it first) or at the static equilibrium (the linear plant).
+// or 1 switches the wings, any other value is refused). It starts at rest
+// at the "initial position 1" of docs/model.md at time 0 (the nonlinear
+// plant: call `halfcar_equilibrium` to settle it first) or at the static
+// equilibrium (the linear plant). `dt` must lie in [1e-7 s, 1 s]; for the
+// nonlinear plant also within RK4's stability limit on the parameters
+// (2.6 / ω_max, 3.6 ms at the defaults; the message says the limit).
 // On success `*out` receives the handle (free it with `halfcar_destroy`).
 //
 // # Safety
@@ -110,34 +165,48 @@ HalfcarStatus halfcar_create(HalfcarPlantKind kind,
                              size_t count,
                              HalfcarSim **out);
 
-// Free a simulation. Null is accepted and ignored.
+// Free a simulation. Null is accepted and ignored (`HALFCAR_OK`). A
+// handle destroyed already (one of the last 4096) gives
+// `HALFCAR_INVALID_HANDLE` and is not freed twice.
 //
 // # Safety
-// `sim` must be null or a live handle from `halfcar_create`; it is
-// invalid afterwards.
-void halfcar_destroy(HalfcarSim *sim);
+// `sim` must be null, a live handle from `halfcar_create` or a recently
+// destroyed one; it is invalid afterwards.
+HalfcarStatus halfcar_destroy(HalfcarSim *sim);
 
-// Find the static equilibrium from MODEL.md "initial position 1" and
-// restart the simulation there, at rest, at time 0 with zero input. On
-// failure the simulation is unchanged.
+// Find the static equilibrium from the "initial position 1" of
+// docs/model.md and restart the simulation there, at rest, at time 0
+// with zero input. On failure the simulation is unchanged.
 //
 // # Safety
 // `sim` must be null or a live handle.
 HalfcarStatus halfcar_equilibrium(HalfcarSim *sim);
 
-// Restart at `state` at `time` [s] with zero input (the linear plant: at
-// time 0 only, with the equilibrium's anchors `s`).
+// Restart at `state` at `time` [s] with zero input (the linear plant:
+// with the equilibrium's anchors `s`). A state beyond the core's bounds
+// (e.g. a height of 1e152 m; see the top of this header) is refused
+// with `HALFCAR_OUT_OF_BOUNDS`, the simulation unchanged.
 //
 // # Safety
 // `sim` null or live; `state` null or valid for a read.
 HalfcarStatus halfcar_reset(HalfcarSim *sim, const HalfcarState *state, double time);
 
 // Advance one step `dt` with `input` held. A refused step (non-finite or
-// out-of-range input, a non-finite result) changes nothing.
+// out-of-range input, a result beyond the state bounds:
+// `HALFCAR_OUT_OF_BOUNDS`, the message names the quantity and a stable
+// step) changes nothing.
 //
 // # Safety
 // `sim` null or live; `input` null or valid for a read.
 HalfcarStatus halfcar_step(HalfcarSim *sim, const HalfcarInput *input);
+
+// Events since the start or the last reset into `*out`: the bits
+// `HALFCAR_EVENT_OVERTURNED` and `HALFCAR_EVENT_AIRBORNE` (0: none). The
+// linear plant has none.
+//
+// # Safety
+// `sim` null or live; `out` null or valid for a write.
+HalfcarStatus halfcar_get_events(const HalfcarSim *sim, uint32_t *out);
 
 // Copy the current state into `*out`.
 //
@@ -184,6 +253,30 @@ HalfcarStatus halfcar_last_error(char *buf, size_t len);
 
 // A static, NUL-terminated description of a status code.
 const char *halfcar_status_message(HalfcarStatus status);
+
+// Name of coordinate `index` of `q` and `qd` (`0 ≤ index < HALFCAR_NQ`:
+// `theta_f`, `x_f`, `y_f`, ...), a static string; NULL out of range.
+const char *halfcar_coordinate_name(size_t index);
+
+// SI unit of coordinate `index` (`rad` or `m`; its rate is per second),
+// a static string; NULL out of range.
+const char *halfcar_coordinate_unit(size_t index);
+
+// Name of input `index` (`0 ≤ index < HALFCAR_NU`: `T_F`, `T_R`,
+// `eta_F`, `eta_R`, `eta_dot_F`, `eta_dot_R`, the fields of
+// `HalfcarInput` in order), a static string; NULL out of range.
+const char *halfcar_input_name(size_t index);
+
+// SI unit of input `index`, a static string; NULL out of range.
+const char *halfcar_input_unit(size_t index);
+
+// Name of output channel `index` (`0 ≤ index < HALFCAR_N_OUTPUTS`, the
+// order of `halfcar_get_outputs`), a static string; NULL out of range.
+const char *halfcar_channel_name(size_t index);
+
+// SI unit of output channel `index` (`1` for flags and counts), a static
+// string; NULL out of range.
+const char *halfcar_channel_unit(size_t index);
 
 #ifdef __cplusplus
 }  // extern "C"

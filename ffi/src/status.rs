@@ -28,6 +28,13 @@ pub const HALFCAR_BUFFER_TOO_SMALL: HalfcarStatus = 7;
 pub const HALFCAR_UNSUPPORTED: HalfcarStatus = 8;
 /// An internal error (a Rust panic, caught at the boundary). A bug.
 pub const HALFCAR_INTERNAL_ERROR: HalfcarStatus = 9;
+/// A state beyond the core's physical bounds: a step whose result would
+/// leave them (the integration diverged; the message names the quantity
+/// and a stable step) or a reset to such a state. Nothing changed.
+pub const HALFCAR_OUT_OF_BOUNDS: HalfcarStatus = 10;
+/// The handle is not live: destroyed already (detected for the 4096 most
+/// recently destroyed handles) or not made by `halfcar_create`.
+pub const HALFCAR_INVALID_HANDLE: HalfcarStatus = 11;
 
 /// A failed call: its status and a message naming what is wrong.
 #[derive(Debug)]
@@ -74,6 +81,8 @@ pub(crate) fn message(status: HalfcarStatus) -> &'static CStr {
         HALFCAR_BUFFER_TOO_SMALL => c"buffer too small",
         HALFCAR_UNSUPPORTED => c"not supported by this build",
         HALFCAR_INTERNAL_ERROR => c"internal error (a bug in halfcar)",
+        HALFCAR_OUT_OF_BOUNDS => c"state beyond the physical bounds; the simulation is unchanged",
+        HALFCAR_INVALID_HANDLE => c"not a live handle (destroyed already?)",
         _ => c"unknown status code",
     }
 }

@@ -1,4 +1,5 @@
-/* Drives halfcar through its C ABI: the error paths first, then the
+/* Drives halfcar through its C ABI: the error paths, misuse and bounds
+ * first, then the
  * standing start (300 N*m rear, flat road) from the static equilibrium.
  * Prints the final state and outputs as exact bit patterns for
  * tests/ffi_c.rs to compare with the Rust run.
@@ -29,6 +30,140 @@ static uint64_t bits(double v) {
     uint64_t b;
     memcpy(&b, &v, sizeof b);
     return b;
+}
+
+static void check(int ok, const char *what) {
+    if (!ok) {
+        fprintf(stderr, "FAIL %s\n", what);
+        failures++;
+    }
+}
+
+static int same(const char *got, const char *want) {
+    return got != NULL && strcmp(got, want) == 0;
+}
+
+/* wings other than 0/1, unstable or tiny dt, use after destroy, a reset
+ * beyond the bounds, a step out of the bounds, the overturn event. */
+static void misuse_and_bounds(void) {
+    HalfcarSim *sim = NULL;
+    const char *wings[] = {"wings"};
+    double half[] = {0.5};
+    HalfcarInput none = {{0.0, 0.0}, {0.0, 0.0}, {0.0, 0.0}};
+    HalfcarInput full = {{0.0, 5000.0}, {0.0, 0.0}, {0.0, 0.0}};
+    HalfcarState state, before;
+    uint32_t events = 99;
+
+    expect(halfcar_create(HALFCAR_PLANT_NONLINEAR, 1e-3, wings, half, 1, &sim),
+           HALFCAR_INVALID_PARAMETER, "create with wings = 0.5");
+    expect(halfcar_create(HALFCAR_PLANT_NONLINEAR, 1e-300, NULL, NULL, 0, &sim),
+           HALFCAR_INVALID_ARGUMENT, "create with dt = 1e-300");
+    expect(halfcar_create(HALFCAR_PLANT_NONLINEAR, 0.05, NULL, NULL, 0, &sim),
+           HALFCAR_INVALID_ARGUMENT, "create with an unstable dt = 0.05");
+    {
+        char msg[512] = "";
+        halfcar_last_error(msg, sizeof msg);
+        check(strstr(msg, "substeps") != NULL, "the unstable dt message names a remedy");
+    }
+    check(sim == NULL, "a refused create left no handle");
+
+    /* Use after destroy, and a double destroy, are detected. */
+    expect(halfcar_create(HALFCAR_PLANT_NONLINEAR, 1e-3, NULL, NULL, 0, &sim), HALFCAR_OK,
+           "create");
+    expect(halfcar_destroy(sim), HALFCAR_OK, "destroy");
+    expect(halfcar_step(sim, &none), HALFCAR_INVALID_HANDLE, "step after destroy");
+    expect(halfcar_get_state(sim, &state), HALFCAR_INVALID_HANDLE, "state after destroy");
+    expect(halfcar_destroy(sim), HALFCAR_INVALID_HANDLE, "second destroy");
+
+    /* Both plants: a reset to a height of -1e152 m is refused, unchanged. */
+    for (int kind = 0; kind < 2; kind++) {
+        expect(halfcar_create((HalfcarPlantKind)kind, 1e-3, NULL, NULL, 0, &sim), HALFCAR_OK,
+               "create");
+        if (sim == NULL) return;
+        expect(halfcar_equilibrium(sim), HALFCAR_OK, "equilibrium");
+        expect(halfcar_get_state(sim, &before), HALFCAR_OK, "state");
+        state = before;
+        state.q[2] = -1e152;
+        expect(halfcar_reset(sim, &state, 0.0), HALFCAR_OUT_OF_BOUNDS, "reset to y_f = -1e152");
+        {
+            char msg[256] = "";
+            halfcar_last_error(msg, sizeof msg);
+            check(strstr(msg, "q.y_f") != NULL, "the reset message names q.y_f");
+        }
+        expect(halfcar_get_state(sim, &state), HALFCAR_OK, "state");
+        check(memcmp(&state, &before, sizeof state) == 0, "a refused reset changed the state");
+        state = before;
+        state.qd[1] = 150.5;
+        expect(halfcar_reset(sim, &state, 0.0), HALFCAR_OUT_OF_BOUNDS, "reset to 150.5 m/s");
+        if (kind == HALFCAR_PLANT_NONLINEAR) {
+            /* (Its tires slide at this speed: drag wins.) */
+            expect(halfcar_destroy(sim), HALFCAR_OK, "destroy");
+            continue;
+        }
+        /* The linear plant (no friction limit) from 149.9 m/s at full
+         * torque meets the speed bound (150 m/s): refused, not returned. */
+        state.qd[1] = 149.9;
+        expect(halfcar_reset(sim, &state, 0.0), HALFCAR_OK, "reset to 149.9 m/s");
+        HalfcarStatus st = HALFCAR_OK;
+        int i = 0;
+        for (; i < 100000 && st == HALFCAR_OK; i++) st = halfcar_step(sim, &full);
+        expect(st, HALFCAR_OUT_OF_BOUNDS, "driving past 150 m/s");
+        {
+            char msg[512] = "";
+            halfcar_last_error(msg, sizeof msg);
+            check(strstr(msg, "qd.x_f") != NULL, "the step message names qd.x_f");
+        }
+        double out[HALFCAR_N_OUTPUTS];
+        expect(halfcar_get_outputs(sim, out, HALFCAR_N_OUTPUTS), HALFCAR_OK, "outputs");
+        for (size_t k = 0; k < HALFCAR_N_OUTPUTS; k++) check(isfinite(out[k]), "finite outputs");
+        expect(halfcar_destroy(sim), HALFCAR_OK, "destroy");
+    }
+
+    /* A car thrown up 5 m pitching at 10 rad/s overturns: an event. */
+    expect(halfcar_create(HALFCAR_PLANT_NONLINEAR, 1e-3, NULL, NULL, 0, &sim), HALFCAR_OK,
+           "create");
+    if (sim == NULL) return;
+    expect(halfcar_equilibrium(sim), HALFCAR_OK, "equilibrium");
+    expect(halfcar_get_events(sim, &events), HALFCAR_OK, "events");
+    check(events == 0, "no events at the equilibrium");
+    expect(halfcar_get_state(sim, &state), HALFCAR_OK, "state");
+    state.q[2] += 5.0;
+    state.q[7] += 5.0;
+    state.q[8] += 5.0;
+    state.qd[0] = 10.0;
+    expect(halfcar_reset(sim, &state, 0.0), HALFCAR_OK, "reset in the air");
+    for (int i = 0; i < 300; i++) expect(halfcar_step(sim, &none), HALFCAR_OK, "flip step");
+    expect(halfcar_get_events(sim, &events), HALFCAR_OK, "events");
+    check(events & HALFCAR_EVENT_OVERTURNED, "the flip is an overturn event");
+    expect(halfcar_get_events(NULL, &events), HALFCAR_NULL_POINTER, "events of NULL");
+    expect(halfcar_destroy(sim), HALFCAR_OK, "destroy");
+}
+
+/* Names and units: every index has one, one past the end is NULL. */
+static void names_and_units(void) {
+    check(same(halfcar_coordinate_name(0), "theta_f"), "coordinate 0 is theta_f");
+    check(same(halfcar_coordinate_name(2), "y_f"), "coordinate 2 is y_f");
+    check(same(halfcar_coordinate_name(10), "beta_F"), "coordinate 10 is beta_F");
+    check(same(halfcar_coordinate_unit(0), "rad"), "theta_f in rad");
+    check(same(halfcar_coordinate_unit(1), "m"), "x_f in m");
+    check(halfcar_coordinate_name(HALFCAR_NQ) == NULL, "no coordinate HALFCAR_NQ");
+    check(halfcar_coordinate_unit(HALFCAR_NQ) == NULL, "no coordinate unit HALFCAR_NQ");
+    check(same(halfcar_input_name(1), "T_R"), "input 1 is T_R");
+    check(same(halfcar_input_unit(5), "m/s"), "eta_dot_R in m/s");
+    check(halfcar_input_name(HALFCAR_NU) == NULL, "no input HALFCAR_NU");
+    check(halfcar_input_unit(HALFCAR_NU) == NULL, "no input unit HALFCAR_NU");
+    check(same(halfcar_channel_name(2), "speed"), "channel 2 is speed");
+    check(same(halfcar_channel_unit(2), "m/s"), "speed in m/s");
+    check(halfcar_channel_name(HALFCAR_N_OUTPUTS) == NULL, "no channel HALFCAR_N_OUTPUTS");
+    check(halfcar_channel_unit((size_t)-1) == NULL, "no channel SIZE_MAX");
+    for (size_t i = 0; i < HALFCAR_N_OUTPUTS; i++) {
+        char name[64] = "";
+        expect(halfcar_output_name(i, name, sizeof name), HALFCAR_OK, "output name");
+        check(same(halfcar_channel_name(i), name), "channel name = output name");
+        check(halfcar_channel_unit(i) != NULL, "every channel has a unit");
+    }
+    for (size_t i = 0; i < HALFCAR_NQ; i++)
+        check(halfcar_coordinate_name(i) && halfcar_coordinate_unit(i), "every coordinate");
 }
 
 static void error_paths(void) {
@@ -95,7 +230,9 @@ static void error_paths(void) {
         expect(halfcar_get_outputs(sim, outputs, HALFCAR_N_OUTPUTS - 1),
                HALFCAR_BUFFER_TOO_SMALL, "outputs into a short array");
     }
-    halfcar_destroy(sim);
+    expect(halfcar_destroy(sim), HALFCAR_OK, "destroy");
+    misuse_and_bounds();
+    names_and_units();
 }
 
 int main(int argc, char **argv) {
