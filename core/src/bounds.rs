@@ -31,7 +31,7 @@
 //! tire off the road (`k_x / c_x` [1/s], 333 at the defaults) is left out
 //! of `ω_max`: it acts only while airborne and a small `c_x` (energy
 //! checks) makes it arbitrarily stiff; a divergence it causes still meets
-//! the bounds.
+//! the bounds, and the hint of a diverged anchor uses `max(ω_max, k_x/c_x)`.
 
 use crate::coords::{
     BETA_F, BETA_R, COORD_NAMES, COORD_RATE_UNITS, COORD_UNITS, NQ, NZ, THETA_F, X_F, Y_F, Y_TF,
@@ -226,7 +226,8 @@ pub struct StabilityHint {
     pub stable_substep: f64,
     /// Substeps per step that make the substep stable with the same `dt`.
     pub substeps: u64,
-    /// The stiffest mode `ω_max` [rad/s].
+    /// The stiffest mode `ω_max` [rad/s] (for a diverged anchor, at least
+    /// the tread relaxation rate `k_x / c_x` [1/s]).
     pub omega_max: f64,
 }
 
@@ -234,7 +235,7 @@ impl fmt::Display for StabilityHint {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(
             f,
-            "{} is stable up to a substep of {:.3e} s here (stiffest mode about {:.0} rad/s), the substep is {} s: use substeps >= {} or a dt that small",
+            "{} is stable up to a substep of {:.3e} s here (stiffest mode about {:.0} 1/s), the substep is {} s: use substeps >= {} or a dt that small",
             self.integrator.name(),
             self.stable_substep,
             self.omega_max,

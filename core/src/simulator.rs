@@ -12,7 +12,7 @@
 //! few steps do not pay for the rest.
 
 use crate::bounds::{first_violation, stiffest_mode, OutOfBounds, StabilityHint, StateBounds};
-use crate::coords::{NZ, THETA_F};
+use crate::coords::{NQ, NZ, THETA_F};
 use crate::events::Events;
 use crate::integrator::{advance_by, Integrator, Rate};
 use crate::model::{ContactLaw, DynamicsError, Evaluation, Model};
@@ -345,12 +345,15 @@ impl Simulator {
             return StepError::NonFiniteState(index);
         }
         let c = &self.config;
-        e.stability = Some(StabilityHint::new(
-            c.integrator,
-            c.dt,
-            c.substeps,
-            self.omega_max,
-        ));
+        // An anchor diverges through the tread relaxation k_x / c_x of a
+        // tire off the road (left out of ω_max, `bounds` module docs).
+        let p = self.model.params();
+        let rate = if index >= 2 * NQ {
+            self.omega_max.max(p.k_x / p.c_x)
+        } else {
+            self.omega_max
+        };
+        e.stability = Some(StabilityHint::new(c.integrator, c.dt, c.substeps, rate));
         StepError::OutOfBounds(e)
     }
 }

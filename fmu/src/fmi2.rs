@@ -223,11 +223,23 @@ pub unsafe extern "C" fn fmi2Instantiate(
         let (logger, environment) = functions.map_or((None, std::ptr::null_mut()), |f| {
             (f.logger, f.component_environment)
         });
+        // FMI 2.0 (2.1.5): instanceName must be a non-empty string.
         let name = if instance_name.is_null() {
-            c"halfcar".to_owned()
+            None
         } else {
             // SAFETY: a non-null name is NUL-terminated.
-            unsafe { CStr::from_ptr(instance_name) }.to_owned()
+            Some(unsafe { CStr::from_ptr(instance_name) }.to_owned())
+        };
+        let Some(name) = name.filter(|n| !n.is_empty()) else {
+            log_to(
+                logger,
+                environment,
+                c"(no instance name)",
+                FMI2_ERROR,
+                c"logStatusError",
+                "fmi2Instantiate: instanceName is NULL or empty; FMI 2.0 requires a name",
+            );
+            return std::ptr::null_mut();
         };
         let fail = |message: &str| {
             log_to(
@@ -564,7 +576,10 @@ pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
     unsupported(c, "fmi2GetRealOutputDerivatives")
 }
 
-/// Advance from `t` by `h` (a whole multiple of `dt`) with the inputs held.
+/// Advance from `t` by `h` (a whole multiple of `dt`, at most
+/// `MAX_STEPS_PER_DO_STEP` of them) with the inputs held. `fmi2Error`
+/// leaves the instance unchanged at `t`: the step may be repeated, or the
+/// instance reset (`instance` module docs).
 #[no_mangle]
 pub unsafe extern "C" fn fmi2DoStep(
     c: fmi2Component,

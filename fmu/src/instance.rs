@@ -1,12 +1,33 @@
 //! One FMU instance in Rust terms: the FMI 2.0 co-simulation state machine
-//! around a `Simulator`, free of any C types (the `fmi2` module wraps it).
+//! around the nonlinear plant, free of any C types (the `fmi2` module wraps
+//! it).
 //!
 //! The simulation starts at the static equilibrium of the parameters given
 //! before `fmi2ExitInitializationMode` (or when an output is first read in
 //! initialization mode). `do_step` advances by whole model steps `dt`.
+//!
+//! Limits: `dt` in [1e-7 s, 1 s] when set, and within RK4's stability
+//! limit on the parameters (2.6 / ω_max, 3.6 ms at the defaults) at the
+//! end of initialization; at most `MAX_STEPS_PER_DO_STEP` model steps per
+//! `fmi2DoStep`.
+//!
+//! A failed `fmi2DoStep` (a refused model step: an input out of range, or
+//! a result beyond the core's state bounds, i.e. a diverging integration)
+//! returns `fmi2Error` and leaves the instance exactly as before the call:
+//! still at `currentCommunicationPoint` with the same state and outputs.
+//! The FMI 2.0 rules for `fmi2Error` are then both honoured: the master
+//! may repeat the step (with other inputs or another step size; section
+//! 4.2.3, "fmi2DoStep") or call `fmi2Reset` / `fmi2FreeInstance`
+//! (section 2.1.3; `canGetAndSetFMUstate` is false, so no older state can
+//! be restored).
 
 use crate::variables::{real, Real, WINGS_VR};
-use halfcar_core::{equilibrium, Input, Model, Params, Plant, Simulator, StepConfig, NQ, NU};
+use halfcar_core::{AnyPlant, Input, Model, Params, Plant, PlantKind, StepConfig, NQ, NU};
+
+/// Most model steps one `fmi2DoStep` may take: 1e6 steps are 1000 s of
+/// simulated time at dt = 1 ms and about a second of computing. A longer
+/// communication step is refused (split it).
+pub const MAX_STEPS_PER_DO_STEP: u64 = 1_000_000;
 
 /// FMI 2.0 co-simulation states (the ones that matter here).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -32,7 +53,7 @@ pub struct Instance {
     dt: f64,
     input: [f64; NU],
     start_time: f64,
-    sim: Option<Simulator>,
+    sim: Option<AnyPlant>,
 }
 
 impl Default for Instance {
@@ -107,19 +128,23 @@ impl Instance {
         Input::from_array(self.input)
     }
 
-    /// Build the simulator at the static equilibrium, if not yet built.
-    fn build(&mut self) -> Result<&Simulator, Failure> {
+    /// Build the plant at the static equilibrium, if not yet built.
+    fn build(&mut self) -> Result<&AnyPlant, Failure> {
         if self.sim.is_none() {
             let model = Model::new(self.params).map_err(|e| e.to_string())?;
             let eq = model
-                .equilibrium(&equilibrium::initial_position(), &Default::default())
+                .static_equilibrium()
                 .map_err(|e| format!("no static equilibrium: {e}"))?;
             let config = StepConfig {
                 dt: self.dt,
                 ..StepConfig::default()
             };
+            config
+                .validate_for(&model)
+                .map_err(|e| format!("dt = {} s: {e}", self.dt))?;
             let mut sim =
-                Simulator::new(model, config, eq.state, self.input()).map_err(|e| e.to_string())?;
+                AnyPlant::new(PlantKind::Nonlinear, &model, config, eq.state, self.input())
+                    .map_err(|e| e.to_string())?;
             sim.reset(eq.state, self.input(), self.start_time)
                 .map_err(|e| e.to_string())?;
             self.sim = Some(sim);
@@ -201,7 +226,7 @@ impl Instance {
         })
     }
 
-    fn outputs_available(&mut self) -> Result<&Simulator, Failure> {
+    fn outputs_available(&mut self) -> Result<&AnyPlant, Failure> {
         if self.mode == Mode::Instantiated {
             return Err("outputs are available from initialization mode on".into());
         }
@@ -232,9 +257,10 @@ impl Instance {
         self.sim.as_ref().map_or(self.start_time, |s| s.time())
     }
 
-    /// `fmi2DoStep`: advance from `t` by `h`, a whole number of steps `dt`,
-    /// with the inputs held. On a refused model step the state stays at the
-    /// last good step and the error says when.
+    /// `fmi2DoStep`: advance from `t` by `h`, a whole number of steps `dt`
+    /// (at most `MAX_STEPS_PER_DO_STEP`), with the inputs held. On a
+    /// refused model step nothing changes (module docs) and the error says
+    /// when and why.
     pub fn do_step(&mut self, t: f64, h: f64) -> Result<(), Failure> {
         if self.mode != Mode::Stepping {
             return Err("fmi2DoStep is allowed only after fmi2ExitInitializationMode".into());
@@ -250,6 +276,11 @@ impl Instance {
                 "communicationStepSize {h} s is not a whole multiple of dt = {dt} s"
             ));
         }
+        if n > MAX_STEPS_PER_DO_STEP as f64 {
+            return Err(format!(
+                "communicationStepSize {h} s is {n:e} steps of dt = {dt} s, more than the {MAX_STEPS_PER_DO_STEP} one fmi2DoStep may take: use shorter communication steps"
+            ));
+        }
         let now = self.time();
         if (t - now).abs() > 1e-9 * (1.0 + now.abs()) + 1e-6 * dt {
             return Err(format!(
@@ -258,10 +289,22 @@ impl Instance {
         }
         let input = self.input();
         let sim = self.sim.as_mut().ok_or("no simulation (internal error)")?;
-        for _ in 0..n as u64 {
-            sim.step(&input)
-                .map_err(|e| format!("at t = {} s: {e}", sim.time()))?;
+        let n = n as u64;
+        let failed = |sim: &AnyPlant, e| {
+            format!(
+                "at t = {} s (the FMU stays at {now} s, unchanged): {e}",
+                sim.time()
+            )
+        };
+        if n == 1 {
+            // A single model step is transactional by itself.
+            return sim.step(&input).map_err(|e| failed(sim, e));
         }
+        let mut next = sim.clone();
+        for _ in 0..n {
+            next.step(&input).map_err(|e| failed(&next, e))?;
+        }
+        *sim = next;
         Ok(())
     }
 }
@@ -295,5 +338,62 @@ mod tests {
             fmu.get_real(102).unwrap() > 0.0,
             "speed after 10 ms of 300 N·m"
         );
+    }
+
+    fn stepping(dt: f64) -> Instance {
+        let mut fmu = Instance::new();
+        fmu.set_real(1000, dt).unwrap();
+        fmu.enter_initialization().unwrap();
+        fmu
+    }
+
+    #[test]
+    fn dt_is_bounded_and_must_be_stable() {
+        let mut fmu = Instance::new();
+        for dt in [1e-300, 0.0, 2.0] {
+            assert!(fmu.set_real(1000, dt).is_err(), "dt = {dt:e} accepted");
+        }
+        // 50 ms is within [1e-7, 1] s but beyond RK4's limit (3.6 ms here).
+        let mut fmu = stepping(0.05);
+        let e = fmu.exit_initialization().unwrap_err();
+        assert!(e.contains("substeps >="), "{e}");
+    }
+
+    #[test]
+    fn a_do_step_is_capped() {
+        let mut fmu = stepping(1e-3);
+        fmu.exit_initialization().unwrap();
+        let e = fmu.do_step(0.0, 1e5).unwrap_err();
+        assert!(e.contains("1000000"), "{e}");
+        assert_eq!(fmu.time(), 0.0);
+        fmu.do_step(0.0, 1e-3).unwrap();
+    }
+
+    #[test]
+    fn a_failed_do_step_changes_nothing_and_can_be_retried() {
+        // A tiny tread damping makes a tire off the road relax at
+        // k_x / c_x = 2e5 1/s: RK4 at 1 ms diverges (not a spring mode, so
+        // the end of initialization accepts it).
+        let c_x = 1001 + Params::FIELDS.iter().position(|f| f.name == "c_x").unwrap() as u32;
+        let mut fmu = stepping(1e-3);
+        fmu.set_real(c_x, 1.0).unwrap();
+        fmu.exit_initialization().unwrap();
+        fmu.do_step(0.0, 1e-2).unwrap();
+        let t = fmu.time();
+        let at = |fmu: &mut Instance| -> Vec<f64> {
+            (200..224).map(|vr| fmu.get_real(vr).unwrap()).collect()
+        };
+        let start = at(&mut fmu);
+        // The road drops away under the front tire.
+        fmu.set_real(2, -0.5).unwrap();
+        let e = fmu.do_step(t, 0.1).unwrap_err();
+        assert!(e.contains("s.s_F") && e.contains("unchanged"), "{e}");
+        assert!(e.contains("substeps >="), "{e}");
+        assert_eq!(fmu.time(), t);
+        assert_eq!(at(&mut fmu), start, "a failed fmi2DoStep changed the state");
+        // Retry the same step with the road back: it goes on from there.
+        fmu.set_real(2, 0.0).unwrap();
+        fmu.do_step(t, 1e-2).unwrap();
+        assert!((fmu.time() - (t + 1e-2)).abs() < 1e-12);
     }
 }
