@@ -1,12 +1,15 @@
 //! The FMU (fmu/) checked by an independent importer: FMPy (PyPI, 0.3.32)
 //! validates `halfcar.fmu` with no findings and its co-simulation of the
 //! standing start equals the native Rust run at every communication point.
-//! Also: the shared library exports every FMI 2.0 function.
+//! Also: the shared library exports every FMI 2.0 function, and through
+//! FMPy's raw calls: a NULL instance name is refused, a tiny `dt` is
+//! refused, a huge communication step is refused, and a failed DoStep
+//! leaves the FMU unchanged so that the step can be repeated.
 
 mod external;
 
 use external::{check, missing, run_with_timeout};
-use halfcar_core::{equilibrium, Input, Model, Params, Plant, Simulator, StepConfig};
+use halfcar_core::{Input, Model, Params, Plant, Simulator, StepConfig};
 use std::path::PathBuf;
 use std::process::Command;
 use std::time::Duration;
@@ -138,7 +141,14 @@ fn fmpy_validates_and_simulates_the_standing_start_like_the_native_run() {
     }
     let dir = halfcar_suite::temp_dir("fmu");
     let fmu = dir.join("halfcar.fmu");
-    halfcar_fmu::package(&library(), &fmu).expect("package the FMU");
+    let packaged = halfcar_fmu::package(&library(), &fmu).expect("package the FMU");
+    println!("FMU library: {packaged:?}");
+    if packaged.stripped {
+        assert!(
+            packaged.packaged_bytes < packaged.built_bytes / 2,
+            "stripping left {packaged:?}"
+        );
+    }
 
     let names = [
         "speed",
@@ -172,9 +182,7 @@ fn fmpy_validates_and_simulates_the_standing_start_like_the_native_run() {
 
     // The native run: same model, equilibrium start, input in effect at t0.
     let model = Model::new(Params::default()).unwrap();
-    let eq = model
-        .equilibrium(&equilibrium::initial_position(), &Default::default())
-        .unwrap();
+    let eq = model.static_equilibrium().unwrap();
     let input = Input::rear_torque(300.0);
     let mut sim = Simulator::new(model, StepConfig::default(), eq.state, input).unwrap();
     let column = |name: &str, sim: &Simulator| -> f64 {
@@ -220,5 +228,81 @@ fn fmpy_validates_and_simulates_the_standing_start_like_the_native_run() {
         }
     }
     assert!(column("speed", &sim) > 1.0, "the car drove off");
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+const EDGES: &str = r#"
+import sys
+from ctypes import byref
+from fmpy import read_model_description, extract
+from fmpy.fmi2 import FMU2Slave
+fmu = sys.argv[1]
+md = read_model_description(fmu)
+vr = {v.name: v.valueReference for v in md.modelVariables}
+unzipdir = extract(fmu)
+def slave(name="edges"):
+    s = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir,
+                  modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
+    s.instantiate()
+    return s
+def fails(f, *args):
+    try:
+        f(*args)
+    except Exception as e:
+        return True
+    return False
+out = {}
+s = slave()
+# A NULL instance name: no component.
+out["null_name"] = s.fmi2Instantiate(None, 1, md.guid.encode(), b"", byref(s.callbacks), 0, 0)
+out["tiny_dt"] = fails(s.setReal, [vr["dt"]], [1e-300])
+s.setReal([vr["c_x"]], [1.0])
+s.setupExperiment(startTime=0.0)
+s.enterInitializationMode()
+s.exitInitializationMode()
+s.doStep(0.0, 1e-2)
+out["huge_step"] = fails(s.doStep, 1e-2, 1e5)
+before = s.getReal([vr["q.x_f"], vr["s.F"]])
+# The road drops away under the front tire: its tread relaxes at
+# k_x / c_x = 2e5 1/s, RK4 at 1 ms diverges, the step is refused.
+s.setReal([vr["eta_F"]], [-0.5])
+out["diverged"] = fails(s.doStep, 1e-2, 0.1)
+out["unchanged"] = s.getReal([vr["q.x_f"], vr["s.F"]]) == before
+s.setReal([vr["eta_F"]], [0.0])
+out["retried"] = not fails(s.doStep, 1e-2, 1e-2)
+s.terminate()
+s.freeInstance()
+print("RESULT", out)
+"#;
+
+#[test]
+fn fmpy_sees_refusals_and_a_failed_step_that_can_be_repeated() {
+    let python_ok = Command::new("python3")
+        .args(["-c", "import fmpy"])
+        .output()
+        .map(|o| o.status.success())
+        .unwrap_or(false);
+    if !python_ok {
+        missing("python3 with fmpy (pip install fmpy==0.3.32)");
+        return;
+    }
+    let dir = halfcar_suite::temp_dir("fmu-edges");
+    let fmu = dir.join("halfcar.fmu");
+    halfcar_fmu::package(&library(), &fmu).expect("package the FMU");
+    let out = run_with_timeout(
+        Command::new("python3").args(["-c", EDGES]).arg(&fmu),
+        Duration::from_secs(120),
+    );
+    check("fmpy edges", &out);
+    let text = String::from_utf8_lossy(&out.stdout);
+    let result = text
+        .lines()
+        .find_map(|l| l.strip_prefix("RESULT "))
+        .unwrap_or_else(|| panic!("no RESULT in {text}"));
+    assert_eq!(
+        result,
+        "{'null_name': None, 'tiny_dt': True, 'huge_step': True, 'diverged': True, 'unchanged': True, 'retried': True}",
+        "stdout: {text}"
+    );
     let _ = std::fs::remove_dir_all(dir);
 }

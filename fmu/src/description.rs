@@ -2,7 +2,7 @@
 //! of the description itself, so it is stable across builds and changes
 //! exactly when the interface (variables, defaults) does.
 
-use crate::variables::{reals, Real, WINGS_VR};
+use crate::variables::{channel_is_discrete, reals, Real, WINGS_VR};
 use halfcar_core::{Params, StepConfig};
 use std::fmt::Write;
 use std::sync::OnceLock;
@@ -26,7 +26,7 @@ fn render(guid: &str) -> String {
     let _ = writeln!(w, r#"<?xml version="1.0" encoding="UTF-8"?>"#);
     let _ = writeln!(
         w,
-        r#"<fmiModelDescription fmiVersion="2.0" modelName="halfcar" guid="{guid}" description="Pitch-plane model of a formula-student car (halfcar MODEL.md), nonlinear, RK4 at dt" generationTool="halfcar-fmu {}" variableNamingConvention="structured" numberOfEventIndicators="0">"#,
+        r#"<fmiModelDescription fmiVersion="2.0" modelName="halfcar" guid="{guid}" description="Pitch-plane model of a formula-student car (halfcar docs/model.md), nonlinear, RK4 at dt" generationTool="halfcar-fmu {}" variableNamingConvention="structured" numberOfEventIndicators="0">"#,
         env!("CARGO_PKG_VERSION")
     );
     let _ = writeln!(
@@ -38,7 +38,12 @@ fn render(guid: &str) -> String {
     units.dedup();
     let _ = writeln!(w, "  <UnitDefinitions>");
     for u in &units {
-        let _ = writeln!(w, r#"    <Unit name="{}"/>"#, escape(u));
+        let _ = writeln!(
+            w,
+            r#"    <Unit name="{}"><BaseUnit{}/></Unit>"#,
+            escape(u),
+            base_unit_attributes(u)
+        );
     }
     let _ = writeln!(w, "  </UnitDefinitions>");
     let _ = writeln!(
@@ -51,6 +56,13 @@ fn render(guid: &str) -> String {
     for (index, row) in rows.iter().enumerate() {
         let (attrs, start) = match row.real {
             Real::Input(_) => (r#"causality="input" variability="continuous""#, Some(0.0)),
+            Real::Channel(i) if channel_is_discrete(i) => {
+                outputs.push(index + 1);
+                (
+                    r#"causality="output" variability="discrete" initial="calculated""#,
+                    None,
+                )
+            }
             Real::Channel(_) | Real::State(_) => {
                 outputs.push(index + 1);
                 (
@@ -97,6 +109,59 @@ fn render(guid: &str) -> String {
     x
 }
 
+/// SI base units of FMI 2.0's `<BaseUnit>`, in attribute order.
+const BASE_UNITS: [&str; 8] = ["kg", "m", "s", "A", "K", "mol", "cd", "rad"];
+
+/// Exponents of the base units of a unit written as `a*b^2/c/d^3` over
+/// `kg`, `m`, `s`, `rad`, `N` (kg·m·s⁻²) and `J` (kg·m²·s⁻²); `1` is
+/// dimensionless. `None` for anything else.
+pub fn base_unit_exponents(unit: &str) -> Option<[i32; 8]> {
+    let mut exp = [0i32; 8];
+    if unit == "1" {
+        return Some(exp);
+    }
+    let mut sign = 1;
+    let mut rest = unit;
+    while !rest.is_empty() {
+        let end = rest.find(['*', '/']).unwrap_or(rest.len());
+        let (factor, tail) = rest.split_at(end);
+        let (symbol, power) = match factor.split_once('^') {
+            Some((s, p)) => (s, p.parse::<i32>().ok()?),
+            None => (factor, 1),
+        };
+        let add: &[(usize, i32)] = match symbol {
+            "kg" => &[(0, 1)],
+            "m" => &[(1, 1)],
+            "s" => &[(2, 1)],
+            "rad" => &[(7, 1)],
+            "N" => &[(0, 1), (1, 1), (2, -2)],
+            "J" => &[(0, 1), (1, 2), (2, -2)],
+            _ => return None,
+        };
+        for (i, e) in add {
+            exp[*i] += sign * power * e;
+        }
+        match tail.chars().next() {
+            Some('*') => sign = 1,
+            Some('/') => sign = -1,
+            _ => {}
+        }
+        rest = tail.get(1..).unwrap_or("");
+    }
+    Some(exp)
+}
+
+/// ` kg="1" m="1" s="-2"` for `N` (non-zero exponents only).
+fn base_unit_attributes(unit: &str) -> String {
+    let exp = base_unit_exponents(unit).unwrap_or_else(|| panic!("unit {unit:?} has no SI form"));
+    BASE_UNITS
+        .iter()
+        .zip(exp)
+        .filter(|(_, e)| *e != 0)
+        .map(|(name, e)| format!(r#" {name}="{e}""#))
+        .collect()
+}
+
 fn fnv1a(seed: u64, bytes: &[u8]) -> u64 {
     let mut h = 0xcbf2_9ce4_8422_2325 ^ seed;
     for b in bytes {
@@ -129,4 +194,48 @@ pub fn guid() -> &'static str {
 /// The complete `modelDescription.xml`.
 pub fn model_description() -> String {
     render(guid())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_unit_has_its_si_base_units() {
+        assert_eq!(base_unit_exponents("N"), Some([1, 1, -2, 0, 0, 0, 0, 0]));
+        assert_eq!(
+            base_unit_exponents("N*m/rad"),
+            Some([1, 2, -2, 0, 0, 0, 0, -1])
+        );
+        assert_eq!(
+            base_unit_exponents("N*s^2/m^2"),
+            Some([1, -1, 0, 0, 0, 0, 0, 0])
+        );
+        assert_eq!(
+            base_unit_exponents("m/s^2"),
+            Some([0, 1, -2, 0, 0, 0, 0, 0])
+        );
+        assert_eq!(base_unit_exponents("1"), Some([0; 8]));
+        assert_eq!(base_unit_exponents("furlong"), None);
+        for row in reals() {
+            assert!(base_unit_exponents(row.unit).is_some(), "{}", row.unit);
+        }
+        let xml = model_description();
+        assert!(xml.contains(r#"<Unit name="N"><BaseUnit kg="1" m="1" s="-2"/></Unit>"#));
+        assert!(xml.contains(r#"<Unit name="1"><BaseUnit/></Unit>"#));
+    }
+
+    #[test]
+    fn counts_and_flags_are_discrete() {
+        let xml = model_description();
+        for name in ["step", "sliding_F", "sliding_R"] {
+            let line = xml
+                .lines()
+                .find(|l| l.contains(&format!(r#"name="{name}""#)))
+                .unwrap_or_else(|| panic!("no {name}"));
+            assert!(line.contains(r#"variability="discrete""#), "{line}");
+        }
+        let speed = xml.lines().find(|l| l.contains(r#"name="speed""#)).unwrap();
+        assert!(speed.contains(r#"variability="continuous""#));
+    }
 }

@@ -3,7 +3,8 @@
 //! The halfcar model as an FMI 2.0 co-simulation FMU. The shared library
 //! (`libhalfcar_fmu.so`) exports every `fmi2*` function; `package` zips it
 //! with `modelDescription.xml` into `halfcar.fmu` (the
-//! `halfcar-fmu-package` binary does that from the command line).
+//! `halfcar-fmu-package` binary does that from the command line), the
+//! library stripped of its symbol and debug tables.
 //!
 //! Inputs `T_F, T_R, eta_F, eta_R, eta_dot_F, eta_dot_R`, outputs the
 //! `Outputs::CHANNELS` (without `time`) and the state `q.*, qd.*, s.*`,
@@ -20,4 +21,4 @@ pub mod package;
 pub mod variables;
 
 pub use description::{guid, model_description, MODEL_IDENTIFIER};
-pub use package::package;
+pub use package::{package, Packaged};

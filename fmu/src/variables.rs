@@ -7,7 +7,7 @@ use halfcar_core::{Outputs, Params, NQ, NS, NU, N_CHANNELS};
 /// What a Real variable is.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Real {
-    /// Input `u[i]` (MODEL.md order: T_F, T_R, eta_F, eta_R, eta_dot_F, eta_dot_R).
+    /// Input `u[i]` (docs/model.md order: T_F, T_R, eta_F, eta_R, eta_dot_F, eta_dot_R).
     Input(usize),
     /// Output channel `Outputs::CHANNELS[i]`.
     Channel(usize),
@@ -32,6 +32,12 @@ pub const WINGS_VR: u32 = 0;
 /// Output channel `time` is left out: the FMU's time is the master's.
 pub fn channel_exported(i: usize) -> bool {
     Outputs::CHANNELS[i].name != "time"
+}
+
+/// Output channels that change only by jumps: the step count and the
+/// sliding flags (`variability="discrete"`).
+pub fn channel_is_discrete(i: usize) -> bool {
+    matches!(Outputs::CHANNELS[i].unit, "1")
 }
 
 /// The Real variable with value reference `vr`.

@@ -26,8 +26,19 @@ fn main() -> ExitCode {
         }
     }
     match halfcar_fmu::package(&lib, &out) {
-        Ok(()) => {
-            println!("wrote {} (GUID {})", out.display(), halfcar_fmu::guid());
+        Ok(done) => {
+            println!(
+                "wrote {} (GUID {}); library {} bytes as built, {} bytes in the FMU{}",
+                out.display(),
+                halfcar_fmu::guid(),
+                done.built_bytes,
+                done.packaged_bytes,
+                if done.stripped {
+                    " (stripped)"
+                } else {
+                    " (not stripped: no `strip` installed)"
+                }
+            );
             ExitCode::SUCCESS
         }
         Err(e) => {
