@@ -1,11 +1,11 @@
 //! The run that the firmware makes and the host repeats bit for bit: the
-//! static equilibrium from MODEL.md "initial position 1", then the standing
+//! static equilibrium (`Model::static_equilibrium`), then the standing
 //! start (300 N·m on the rear wheel, flat road, RK4 at 1 ms) for `STEPS`.
 //!
 //! `no_std` and dependent on `halfcar-core` alone, so the same file is the
 //! firmware's logic and (through `#[path]`) the host test's reference.
 
-use halfcar_core::{equilibrium, Input, Model, Params, Plant, Simulator, State, StepConfig};
+use halfcar_core::{Input, Model, Params, Plant, Simulator, State, StepConfig};
 
 /// Steps of the standing start (3 s of simulated time at 1 ms).
 pub const STEPS: u32 = 3000;
@@ -31,7 +31,7 @@ pub enum Failure {
 pub fn equilibrium() -> Result<(Model, State), Failure> {
     let model = Model::new(Params::default()).map_err(|_| Failure::Params)?;
     let eq = model
-        .equilibrium(&equilibrium::initial_position(), &Default::default())
+        .static_equilibrium()
         .map_err(|_| Failure::Equilibrium)?;
     Ok((model, eq.state))
 }
