@@ -306,11 +306,6 @@ impl Model {
             qd: [0.0; NQ],
             s,
         };
-        if libm::cos(q[THETA_F]) < 0.0 {
-            return Err(EquilibriumError::Overturned {
-                theta_f: q[THETA_F],
-            });
-        }
         let eval = self
             .evaluate(&state, &Input::default(), ContactLaw::Unilateral)
             .map_err(|_| EquilibriumError::NonFinite)?;
@@ -318,6 +313,12 @@ impl Model {
             if eval.contacts[axle.index()].penetration <= 0.0 {
                 return Err(EquilibriumError::ContactOpen(axle));
             }
+        }
+        // Both tires loaded, but the frame upside down on them.
+        if libm::cos(q[THETA_F]) < 0.0 {
+            return Err(EquilibriumError::Overturned {
+                theta_f: q[THETA_F],
+            });
         }
         let normal_forces = [eval.contacts[0].normal_force, eval.contacts[1].normal_force];
         Ok(Equilibrium {
