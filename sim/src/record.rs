@@ -224,9 +224,22 @@ mod tests {
     #[test]
     fn numbers_read_back_to_the_same_bits() {
         let values = [
-            0.0, -0.0, 1.0, -3.0, 60000.0, 0.001, 1e-7, -2.5e-300, 1.234_567_890_123_456_7e20,
-            f64::MIN_POSITIVE, f64::MAX, 9_007_199_254_740_993.0, f64::NAN, f64::INFINITY,
-            f64::NEG_INFINITY, std::f64::consts::PI,
+            0.0,
+            -0.0,
+            1.0,
+            -3.0,
+            60000.0,
+            0.001,
+            1e-7,
+            -2.5e-300,
+            1.234_567_890_123_456_7e20,
+            f64::MIN_POSITIVE,
+            f64::MAX,
+            9_007_199_254_740_993.0,
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            std::f64::consts::PI,
         ];
         let mut line = Vec::new();
         write_csv_row(&mut line, &values).unwrap();

@@ -213,8 +213,16 @@ pub fn terminal_speed(model: &Model, t_r: f64) -> f64 {
     0.5 * (lo + hi)
 }
 
-/// Build the plant `scenario` asks for, at its initial state.
+/// Build the plant `scenario` asks for, at its initial state. A nonlinear
+/// step beyond its integrator's stability limit is refused here, with the
+/// substeps that would make it stable.
 pub fn plant_for(model: &Model, scenario: &Scenario) -> Result<AnyPlant> {
+    if scenario.model == halfcar_core::PlantKind::Nonlinear {
+        scenario
+            .step
+            .validate_for(model)
+            .map_err(|e| anyhow!("{e}"))?;
+    }
     let initial = scenario.initial_state(model)?;
     let input0 = scenario.input(model, 0.0, &initial);
     AnyPlant::new(scenario.model, model, scenario.step, initial, input0).map_err(|e| anyhow!("{e}"))

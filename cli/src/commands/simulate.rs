@@ -74,6 +74,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
     progress.finish();
     recorder.finish()?;
     let final_speed = plant.outputs().speed;
+    let events = plant.events();
 
     let plot_start = Instant::now();
     if !args.no_plots {
@@ -118,6 +119,9 @@ pub fn run(args: Args) -> Result<ExitCode> {
         "csv": csv,
         "pictures": pictures,
         "plot_time_s": plot_time,
+        "events": events.names().collect::<Vec<_>>(),
+        "overturned_at_s": events.overturned_at,
+        "airborne_at_s": events.airborne_at,
     });
     if args.json {
         print_json(&summary)?;
@@ -152,6 +156,12 @@ pub fn run(args: Args) -> Result<ExitCode> {
         "wall time       {:.3} s ({real_time_factor:.0}x real time)",
         stats.wall_time
     );
+    if let Some(t) = events.overturned_at {
+        println!("WARNING         the car overturned (frame beyond ±90°) at t = {t:.3} s");
+    }
+    if let Some(t) = events.airborne_at {
+        println!("WARNING         both tires off the road for 0.5 s at t = {t:.3} s");
+    }
     println!("time series     {}", csv.display());
     if !pictures.is_empty() {
         println!(
