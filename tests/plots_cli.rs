@@ -1,6 +1,6 @@
 //! The pictures the `halfcar` commands write, checked as a user gets them:
-//! real PNG files of the stated size (read from the IHDR chunk), and none
-//! with `--no-plots`.
+//! real PNG files of the stated size (read from the IHDR chunk) with an SVG
+//! beside each, human titles, and none with `--no-plots`.
 
 use halfcar_suite::{halfcar, halfcar_json, temp_dir};
 use std::path::{Path, PathBuf};
@@ -42,12 +42,24 @@ fn simulate_writes_the_time_series_and_the_car_at_start_and_end() {
         dir.to_str().unwrap(),
     ]);
     let files = pictures(&v);
-    // 7 figures as PNG and SVG, and two car pictures.
-    assert_eq!(files.len(), 16, "{files:?}");
+    // 7 figures and two car pictures, each as PNG and SVG.
+    assert_eq!(files.len(), 18, "{files:?}");
     for f in &files {
         assert!(f.starts_with(&dir), "{} is outside --out", f.display());
         let size = std::fs::metadata(f).unwrap().len();
-        assert!(size > 20_000, "{} has only {size} bytes", f.display());
+        let least = if f.extension().unwrap() == "png" {
+            20_000
+        } else {
+            5_000
+        };
+        assert!(size > least, "{} has only {size} bytes", f.display());
+        if f.extension().unwrap() == "png" {
+            assert!(
+                files.contains(&f.with_extension("svg")),
+                "no SVG beside {}",
+                f.display()
+            );
+        }
     }
     assert_eq!(png_size(&dir.join("speed.png")), (1200, 600));
     assert_eq!(png_size(&dir.join("overview.png")), (1800, 1500));
@@ -109,6 +121,11 @@ fn modes_and_frf_draw_every_mode_and_a_bode_plot_per_output() {
     for k in 0..11 {
         let (w, h) = png_size(&dir.join(format!("mode_{k:02}.png")));
         assert!(w >= 800 && h >= 400, "mode {k}: {w}x{h}");
+        let svg = std::fs::read_to_string(dir.join(format!("mode_{k:02}.svg"))).unwrap();
+        assert!(
+            svg.contains("motion scaled so the largest is 5 cm"),
+            "mode {k} title"
+        );
     }
     let dir = temp_dir("plots-frf");
     let out = halfcar(&[
@@ -131,4 +148,67 @@ fn modes_and_frf_draw_every_mode_and_a_bode_plot_per_output() {
         let (w, h) = png_size(&dir.join(format!("bode_torque-rear_{name}.png")));
         assert!(w >= 800 && h >= 600, "{name}: {w}x{h}");
     }
+    // Titles in words, not channel names.
+    let svg = std::fs::read_to_string(dir.join("bode_torque-rear_normal_force_R.svg")).unwrap();
+    assert!(
+        svg.contains("Rear tire load response to rear drive torque"),
+        "bode title"
+    );
+    assert!(svg.contains("magnitude [N/(N·m)]"), "bode unit");
+    assert!(
+        !svg.contains("normal_force_R"),
+        "raw channel name in the Bode plot"
+    );
+}
+
+#[test]
+fn linear_runs_say_so_in_every_title() {
+    let dir = temp_dir("plots-linear");
+    let v = halfcar_json(&[
+        "simulate",
+        "--json",
+        "--linear",
+        "--duration",
+        "1",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    for f in pictures(&v)
+        .iter()
+        .filter(|f| f.extension().unwrap() == "svg")
+    {
+        let svg = std::fs::read_to_string(f).unwrap();
+        assert!(
+            svg.contains("linear model"),
+            "{} does not say linear",
+            f.display()
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn sweep_draws_its_figure_in_words() {
+    let dir = temp_dir("plots-sweep");
+    let out = halfcar(&[
+        "sweep",
+        "--param",
+        "k_s_r",
+        "--values",
+        "1200,1500",
+        "--duration",
+        "3",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(png_size(&dir.join("sweep.png")), (1200, 700));
+    let svg = std::fs::read_to_string(dir.join("sweep.svg")).unwrap();
+    assert!(svg.contains("time to 80 km/h [s]"), "axis title");
+    assert!(!svg.contains("time_to_80kmh_s"), "raw column name");
+    let _ = std::fs::remove_dir_all(&dir);
 }

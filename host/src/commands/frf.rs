@@ -120,17 +120,15 @@ pub fn run(args: Args) -> Result<ExitCode> {
     for (k, &o) in outputs.iter().enumerate() {
         let c = CHANNELS[o];
         let curve = crate::plots::BodeCurve {
-            label: c.name.to_string(),
+            label: crate::plots::labels::label(c.name).to_string(),
             magnitude: mag[k].clone(),
             phase_deg: phase[k].clone(),
         };
-        let title = format!("{} response to {}", c.name, args.input);
-        let unit = format!("{}/{in_unit}", c.unit);
         crate::plots::bode(
             &freqs,
             &[curve],
-            &title,
-            &unit,
+            &crate::plots::labels::response_title(c.name, &args.input),
+            &crate::plots::labels::ratio_unit(c.unit, in_unit),
             &args.out.join(format!("bode_{}_{}.png", args.input, c.name)),
         )?;
     }

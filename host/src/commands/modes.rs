@@ -135,18 +135,12 @@ pub fn run(args: Args) -> Result<ExitCode> {
         w.flush()?;
         // One picture per undamped mode: the point that moves most moves 5 cm.
         for (k, m) in modes.undamped.iter().enumerate() {
-            let scale =
-                crate::plots::mode_scale(&model, &lin.point.q, &m.shape, 0.05).unwrap_or(1.0);
-            let title = format!(
-                "mode {k}: {:.2} Hz, {} (exaggerated x{scale:.3})",
-                m.frequency_hz, labels[k]
-            );
             crate::plots::mode_shape(
                 &model,
                 &lin.point.q,
                 &m.shape,
-                scale,
-                &title,
+                0.05,
+                &format!("Mode {k}: {:.2} Hz, {}", m.frequency_hz, labels[k]),
                 &dir.join(format!("mode_{k:02}.png")),
             )?;
         }

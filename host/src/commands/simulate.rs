@@ -168,10 +168,14 @@ pub fn run(args: Args) -> Result<ExitCode> {
         Vec::new()
     } else {
         let road = |x: f64| scenario.road.height_and_slope(x).0;
-        let note = if scenario.wings {
+        let wings = if scenario.wings {
             "wings on"
         } else {
             "wings off"
+        };
+        let note = match kind {
+            PlantKind::Linear => format!("linear model, {wings}"),
+            _ => wings.to_string(),
         };
         crate::plots::run_pictures(
             &model,
@@ -180,7 +184,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
             &plant.state().q,
             &road,
             &args.out,
-            note,
+            &note,
         )?
     };
     let plot_time = plot_start.elapsed().as_secs_f64();

@@ -252,56 +252,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
 
 /// Plot `points` (parameter value, figure) as a line with markers into `png`.
 pub fn plot(png: &std::path::Path, param: &str, figure: &str, points: &[(f64, f64)]) -> Result<()> {
-    use plotters::prelude::*;
-    if points.is_empty() {
-        bail!("no run produced `{figure}`");
-    }
-    crate::plots::ensure_font()?;
-    let span = |v: &mut dyn Iterator<Item = f64>| {
-        let (lo, hi) = v.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
-            (a.min(x), b.max(x))
-        });
-        let pad = if hi > lo {
-            0.05 * (hi - lo)
-        } else {
-            0.5 * lo.abs().max(1e-3)
-        };
-        (lo - pad)..(hi + pad)
-    };
-    let x_desc = match Params::FIELDS.iter().find(|f| f.name == param) {
-        Some(f) => format!("{param} [{}]", f.unit),
-        None => param.to_string(),
-    };
-    let xr = span(&mut points.iter().map(|p| p.0));
-    let yr = span(&mut points.iter().map(|p| p.1));
-    let draw = || -> std::result::Result<(), Box<dyn std::error::Error>> {
-        let root = BitMapBackend::new(png, (900, 600)).into_drawing_area();
-        root.fill(&WHITE)?;
-        let mut chart = ChartBuilder::on(&root)
-            .caption(
-                format!("{figure} against {param}"),
-                (crate::plots::FONT, 24),
-            )
-            .margin(15)
-            .x_label_area_size(50)
-            .y_label_area_size(80)
-            .build_cartesian_2d(xr, yr)?;
-        chart
-            .configure_mesh()
-            .x_desc(x_desc)
-            .y_desc(figure)
-            .label_style((crate::plots::FONT, 15))
-            .axis_desc_style((crate::plots::FONT, 17))
-            .draw()?;
-        chart.draw_series(LineSeries::new(
-            points.iter().copied(),
-            BLUE.stroke_width(2),
-        ))?;
-        chart.draw_series(points.iter().map(|&p| Circle::new(p, 4, BLUE.filled())))?;
-        root.present()?;
-        Ok(())
-    };
-    draw().map_err(|e| anyhow!("cannot draw {}: {e}", png.display()))
+    crate::plots::sweep_plot(png, param, figure, points)
 }
 
 /// One row per value: the value, every figure (empty when not reached or

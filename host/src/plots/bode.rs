@@ -1,11 +1,12 @@
-//! Bode plots (MODEL.md analysis 8): magnitude on a logarithmic scale (not
-//! dB) over phase, both against a logarithmic frequency axis.
+//! Bode plots (docs/model.md analysis 8): magnitude on a logarithmic scale
+//! (not dB) over phase, both against a logarithmic frequency axis labelled
+//! at every decade.
 
-use super::figure::{
-    colour, log_tick, padded_range, save_png, text, ticks, Draw, DrawResult, Fonts,
+use super::style::{
+    colour, decade_range, padded_range, save, Axis, Canvas, Chart, Draw, DrawResult, LegendEntry,
+    Rect, Series, Shape,
 };
 use anyhow::{bail, Result};
-use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
 
@@ -44,11 +45,41 @@ fn unwrap_deg(phase: &[f64]) -> Vec<f64> {
 /// A curve ready to draw: label, `(f, |H|)` and `(f, phase)` points.
 type Points = (String, Vec<(f64, f64)>, Vec<(f64, f64)>);
 
-struct Bode<'a> {
+pub(crate) struct Bode<'a> {
     freq: &'a [f64],
     curves: Vec<Points>,
     title: &'a str,
     unit: &'a str,
+}
+
+impl Bode<'_> {
+    /// The magnitude chart (with the title and legend) and the phase chart.
+    fn charts(&self) -> [Chart; 2] {
+        let f0 = self.freq.iter().copied().fold(f64::INFINITY, f64::min);
+        let f1 = self.freq.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let f = decade_range([f0, f1]);
+        let m = decade_range(self.curves.iter().flat_map(|c| c.1.iter().map(|p| p.1)));
+        let freq = "frequency [Hz]";
+        let mut mag = Chart::new(
+            self.title,
+            Axis::log(f, freq),
+            Axis::log(m, format!("magnitude [{}] (log scale)", self.unit)),
+        );
+        let p = padded_range(
+            self.curves.iter().flat_map(|c| c.2.iter().map(|p| p.1)),
+            0.08,
+        );
+        let mut phase = Chart::new("", Axis::log(f, freq), Axis::linear(p, "phase [deg]"));
+        for (i, (label, m, p)) in self.curves.iter().enumerate() {
+            let s = Series::data(m.clone(), colour(i));
+            mag.legend.push(LegendEntry::of(label, &s));
+            mag.shapes.push(Shape::Line(s));
+            phase
+                .shapes
+                .push(Shape::Line(Series::data(p.clone(), colour(i))));
+        }
+        [mag, phase]
+    }
 }
 
 impl Draw for Bode<'_> {
@@ -56,104 +87,18 @@ impl Draw for Bode<'_> {
         (1200, 900)
     }
 
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
-        let fonts = Fonts::NORMAL;
-        let area = root.titled(self.title, text(fonts.title))?;
-        let (top, bottom) = area.split_vertically(area.dim_in_pixel().1 * 55 / 100);
-        let f0 = self.freq.iter().copied().fold(f64::INFINITY, f64::min);
-        let f1 = self.freq.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        let (f0, f1) = if f1 > f0 {
-            (f0, f1)
-        } else {
-            (f0 / 2.0, f0 * 2.0)
-        };
-
-        let mags = self.curves.iter().flat_map(|c| c.1.iter().map(|p| p.1));
-        let (m0, m1) = mags.fold((f64::INFINITY, f64::NEG_INFINITY), |r, v| {
-            (r.0.min(v), r.1.max(v))
-        });
-        // Whole decades, so that both ends carry a labelled tick.
-        let decade = |v: f64, up: bool| {
-            10f64.powf(if up {
-                v.log10().ceil()
-            } else {
-                v.log10().floor()
-            })
-        };
-        let (m0, m1) = if m1 > m0 {
-            (decade(m0, false), decade(m1, true))
-        } else {
-            (m0 / 10.0, m0 * 10.0)
-        };
-        let (m0, m1) = if m1 > m0 {
-            (m0, m1)
-        } else {
-            (m0 / 10.0, m1 * 10.0)
-        };
-        let mut mag = ChartBuilder::on(&top)
-            .margin(14)
-            .margin_right(30)
-            .x_label_area_size(fonts.label * 2 + fonts.tick)
-            .y_label_area_size(fonts.label * 2 + fonts.tick * 4)
-            .build_cartesian_2d((f0..f1).log_scale(), (m0..m1).log_scale())?;
-        let mag_desc = format!("magnitude |H| [{}] (log scale)", self.unit);
-        mag.configure_mesh()
-            .x_desc("frequency f [Hz]")
-            .y_desc(mag_desc)
-            .label_style(text(fonts.tick))
-            .axis_desc_style(text(fonts.label))
-            .x_label_formatter(&log_tick)
-            .y_label_formatter(&log_tick)
-            .light_line_style(RGBColor(235, 235, 235))
-            .bold_line_style(RGBColor(205, 205, 205))
-            .draw()?;
-        for (i, (label, m, _)) in self.curves.iter().enumerate() {
-            let c = colour(i);
-            mag.draw_series(LineSeries::new(m.iter().copied(), c.stroke_width(2)))?
-                .label(label)
-                .legend(move |(x, y)| PathElement::new([(x, y), (x + 24, y)], c.stroke_width(3)));
-        }
-        mag.configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .label_font(text(fonts.tick))
-            .background_style(WHITE.mix(0.85))
-            .border_style(RGBColor(160, 160, 160))
-            .draw()?;
-
-        let (p0, p1) = padded_range(
-            self.curves.iter().flat_map(|c| c.2.iter().map(|p| p.1)),
-            0.08,
-        );
-        let mut phase = ChartBuilder::on(&bottom)
-            .margin(14)
-            .margin_right(30)
-            .x_label_area_size(fonts.label * 2 + fonts.tick)
-            .y_label_area_size(fonts.label * 2 + fonts.tick * 4)
-            .build_cartesian_2d((f0..f1).log_scale(), p0..p1)?;
-        phase
-            .configure_mesh()
-            .x_desc("frequency f [Hz]")
-            .y_desc("phase [deg]")
-            .x_label_formatter(&log_tick)
-            .y_label_formatter(&ticks(p1 - p0))
-            .label_style(text(fonts.tick))
-            .axis_desc_style(text(fonts.label))
-            .light_line_style(RGBColor(235, 235, 235))
-            .bold_line_style(RGBColor(205, 205, 205))
-            .draw()?;
-        for (i, (_, _, p)) in self.curves.iter().enumerate() {
-            phase.draw_series(LineSeries::new(
-                p.iter().copied(),
-                colour(i).stroke_width(2),
-            ))?;
-        }
-        Ok(())
+    fn draw<DB: DrawingBackend>(&self, canvas: &mut Canvas<'_, DB>) -> DrawResult<DB> {
+        let [mag, phase] = self.charts();
+        let (w, h) = (self.size().0 as i32, self.size().1 as i32);
+        let split = h * 56 / 100;
+        canvas.chart(Rect::new(0, 0, w, split), &mag)?;
+        canvas.chart(Rect::new(0, split, w, h), &phase)
     }
 }
 
-/// Bode plot of `curves` over `freq_hz` as a PNG at `path`: magnitude
-/// (log scale, in `magnitude_unit`) above phase [deg], log-frequency axis,
-/// legend. Every curve must have one magnitude and one phase per frequency;
+/// Bode plot of `curves` over `freq_hz` as a PNG at `path` (and an SVG
+/// beside it): magnitude (log scale, in `magnitude_unit`) above phase
+/// [deg], log-frequency axis, legend. Every curve must have one magnitude and one phase per frequency;
 /// frequencies must be positive.
 pub fn bode(
     freq_hz: &[f64],
@@ -162,6 +107,17 @@ pub fn bode(
     magnitude_unit: &str,
     path: &Path,
 ) -> Result<()> {
+    save(&picture(freq_hz, curves, title, magnitude_unit)?, path)?;
+    Ok(())
+}
+
+/// The checked picture of [`bode`].
+pub(crate) fn picture<'a>(
+    freq_hz: &'a [f64],
+    curves: &[BodeCurve],
+    title: &'a str,
+    magnitude_unit: &'a str,
+) -> Result<Bode<'a>> {
     if freq_hz.len() < 2 {
         bail!(
             "a Bode plot needs at least 2 frequencies, got {}",
@@ -202,15 +158,12 @@ pub fn bode(
     if prepared.iter().all(|c| c.1.is_empty()) {
         bail!("no Bode curve has a positive finite magnitude to draw");
     }
-    save_png(
-        &Bode {
-            freq: freq_hz,
-            curves: prepared,
-            title,
-            unit: magnitude_unit,
-        },
-        path,
-    )
+    Ok(Bode {
+        freq: freq_hz,
+        curves: prepared,
+        title,
+        unit: magnitude_unit,
+    })
 }
 
 #[cfg(test)]

@@ -1,13 +1,13 @@
 //! The car drawn to scale (equal axis scaling) in a pose: frame, links,
-//! wheels, tire belts, wings, road (MODEL.md "Bodies and kinematics").
+//! wheels, tire belts, wings, road (docs/model.md "Bodies and kinematics").
+//! Every point comes from the core's kinematics (`Model::body_points`);
+//! only the body outline and the rim radius are decoration.
 
-use super::figure::{legend_corner, save_png, text, ticks, Draw, DrawResult, Fonts};
+use super::style::{save, Axis, Canvas, Chart, Draw, DrawResult, LegendEntry, Rect, Series, Shape};
 use anyhow::{bail, Result};
-use halfcar_core::coords::{Axle, NQ, THETA_F, X_F, Y_F};
-use halfcar_core::Model;
-use plotters::coord::Shift;
+use halfcar_core::coords::{Axle, NQ};
+use halfcar_core::{BodyPoints, Model};
 use plotters::prelude::*;
-use std::cell::Cell;
 use std::path::Path;
 
 type V2 = [f64; 2];
@@ -25,28 +25,16 @@ pub(crate) const WING: RGBColor = RGBColor(170, 30, 120);
 pub(crate) const ROAD: RGBColor = RGBColor(60, 60, 60);
 const GROUND: RGBColor = RGBColor(222, 214, 196);
 
-/// The points of the car at one `q`, computed from MODEL.md's formulas:
-/// hinge `H_k = r_f + R(theta_f) h_k`, hub `W_k = H_k + l_k (cos beta_k,
-/// sin beta_k)`, tire centre `(W_k.x, y_tk)`, wing `P_k = r_f + R(theta_f) w_k`.
-/// Per-axle arrays are `[front, rear]`; positions in metres, angles in rad.
+/// The car at one `q`: the core's body points and the angles a drawing
+/// shows. Per-axle arrays are `[front, rear]`; metres and radians.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CarPoints {
-    /// Frame centre of mass `r_f`.
-    pub com: V2,
-    /// Frame pitch `theta_f`.
-    pub pitch: f64,
-    /// Link hinges `H_k`.
-    pub hinge: [V2; 2],
-    /// Hubs `W_k` (wheel centres).
-    pub hub: [V2; 2],
-    /// Tire belt centres `(W_k.x, y_tk)`.
-    pub tire: [V2; 2],
+    /// Every body's points, from `Model::body_points`.
+    pub body: BodyPoints,
     /// Wheel angles `theta_wk`.
     pub wheel_angle: [f64; 2],
     /// Tire belt angles `theta_tk`.
     pub tire_angle: [f64; 2],
-    /// Wing positions `P_k`.
-    pub wing: [V2; 2],
     /// Wings on.
     pub wings: bool,
     /// Tire radius `r0`.
@@ -56,96 +44,68 @@ pub struct CarPoints {
 impl CarPoints {
     /// The points of `model`'s car at `q`.
     pub fn new(model: &Model, q: &[f64; NQ]) -> CarPoints {
-        let p = model.params();
-        let (s, c) = q[THETA_F].sin_cos();
-        let com = [q[X_F], q[Y_F]];
-        let body = |w: V2| [com[0] + c * w[0] - s * w[1], com[1] + s * w[0] + c * w[1]];
-        let hinge = [body([p.h_f_x, p.h_f_y]), body([p.h_r_x, p.h_r_y])];
-        let length = [p.l_f, p.l_r];
-        let hub = Axle::ALL.map(|a| {
-            let (i, b) = (a.index(), q[a.link()]);
-            [
-                hinge[i][0] + length[i] * b.cos(),
-                hinge[i][1] + length[i] * b.sin(),
-            ]
-        });
         CarPoints {
-            com,
-            pitch: q[THETA_F],
-            hinge,
-            hub,
-            tire: Axle::ALL.map(|a| [hub[a.index()][0], q[a.tire_height()]]),
+            body: model.body_points(q),
             wheel_angle: Axle::ALL.map(|a| q[a.wheel()]),
             tire_angle: Axle::ALL.map(|a| q[a.tire_angle()]),
-            wing: [body([p.w_f_x, p.w_f_y]), body([p.w_r_x, p.w_r_y])],
-            wings: p.wings,
-            r0: p.r0,
+            wings: model.params().wings,
+            r0: model.params().r0,
         }
     }
 
-    /// A point fixed in the frame at `w` (frame coordinates) [m].
-    pub fn frame_point(&self, w: V2) -> V2 {
-        let (s, c) = self.pitch.sin_cos();
-        [
-            self.com[0] + c * w[0] - s * w[1],
-            self.com[1] + s * w[0] + c * w[1],
-        ]
-    }
-
     /// Body side outline (a formula-student tub with roll hoop), in frame
-    /// coordinates, sized from the hinge positions. Drawing only.
-    fn outline_local(&self, model: &Model) -> Vec<V2> {
+    /// coordinates, sized from the hinge positions; it ends short of both
+    /// tires. Drawing only.
+    pub(crate) fn outline_local(model: &Model) -> Vec<V2> {
         let p = model.params();
         let (xr, xf) = (p.h_r_x, p.h_f_x);
         vec![
-            [xr - 0.12, -0.11],
-            [xf + 0.32, -0.10],
-            [xf + 0.50, -0.06],
-            [xf + 0.30, 0.05],
+            [xr - 0.08, -0.11],
+            [xf + 0.02, -0.11],
+            [xf + 0.07, -0.05],
+            [xf - 0.04, 0.05],
             [0.15, 0.14],
             [-0.08, 0.14],
             [-0.20, 0.40],
             [-0.27, 0.40],
             [-0.30, 0.16],
-            [xr - 0.12, 0.12],
+            [xr - 0.08, 0.12],
         ]
     }
 
     /// Where the wing's strut meets the body (frame coordinates).
-    fn strut_root_local(&self, model: &Model, axle: usize) -> V2 {
+    fn strut_root_local(model: &Model, axle: usize) -> V2 {
         let p = model.params();
         match axle {
-            0 => [p.h_f_x + 0.30, -0.08],
-            _ => [p.h_r_x - 0.10, 0.12],
+            0 => [p.h_f_x + 0.04, -0.09],
+            _ => [p.h_r_x - 0.06, 0.12],
         }
     }
 
     /// Every point the drawing uses: for the picture bounds and for
     /// [`mode_scale`].
     fn drawn_points(&self, model: &Model) -> Vec<V2> {
-        let mut pts = vec![self.com];
-        pts.extend(self.hinge);
-        pts.extend(self.hub);
-        pts.extend(self.tire);
+        let b = &self.body;
+        let mut pts = vec![b.frame_centre];
+        pts.extend(b.hinge);
+        pts.extend(b.hub);
+        pts.extend(b.tire_centre);
         for k in 0..2 {
             let (rim, r0) = (RIM_FRACTION * self.r0, self.r0);
             let (tw, tt) = (self.wheel_angle[k], self.tire_angle[k]);
+            pts.push([b.hub[k][0] + rim * tw.cos(), b.hub[k][1] + rim * tw.sin()]);
             pts.push([
-                self.hub[k][0] + rim * tw.cos(),
-                self.hub[k][1] + rim * tw.sin(),
-            ]);
-            pts.push([
-                self.tire[k][0] + r0 * tt.cos(),
-                self.tire[k][1] + r0 * tt.sin(),
+                b.tire_centre[k][0] + r0 * tt.cos(),
+                b.tire_centre[k][1] + r0 * tt.sin(),
             ]);
         }
         pts.extend(
-            self.outline_local(model)
+            CarPoints::outline_local(model)
                 .into_iter()
-                .map(|w| self.frame_point(w)),
+                .map(|w| b.frame_point(w)),
         );
         if self.wings {
-            pts.extend(self.wing);
+            pts.extend(b.wing);
         }
         pts
     }
@@ -164,12 +124,12 @@ impl CarPoints {
         for p in self.drawn_points(model) {
             add(p);
         }
-        for t in self.tire {
+        for t in self.body.tire_centre {
             add([t[0] - self.r0, t[1] - self.r0]);
             add([t[0] + self.r0, t[1] + self.r0]);
         }
         if self.wings {
-            for w in self.wing {
+            for w in self.body.wing {
                 add([w[0] - 0.15, w[1] - 0.05]);
                 add([w[0] + 0.15, w[1] + 0.05]);
             }
@@ -187,27 +147,8 @@ struct PoseStyle {
     legend: bool,
 }
 
-/// Pixel mapping of a drawn car picture: backend pixel = origin + scale·(x, −y).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub(crate) struct PixelMap {
-    /// Pixel of the point (0, 0).
-    pub origin: (f64, f64),
-    /// Pixels per metre along x and along y.
-    pub scale: (f64, f64),
-}
-
-impl PixelMap {
-    #[cfg(test)]
-    pub fn pixel(&self, p: V2) -> (f64, f64) {
-        (
-            self.origin.0 + self.scale.0 * p[0],
-            self.origin.1 - self.scale.1 * p[1],
-        )
-    }
-}
-
 /// A picture of one or more poses of the car.
-struct CarPicture<'a> {
+pub(crate) struct CarPicture<'a> {
     model: &'a Model,
     /// `(points, style)` drawn in order (faint first).
     poses: Vec<(CarPoints, PoseStyle)>,
@@ -215,8 +156,6 @@ struct CarPicture<'a> {
     title: String,
     /// Extra legend line (e.g. "faint: equilibrium").
     note: Option<String>,
-    /// Filled in while drawing.
-    map: Cell<PixelMap>,
 }
 
 impl CarPicture<'_> {
@@ -238,6 +177,40 @@ impl CarPicture<'_> {
         let pad = 0.06;
         (b.0 - pad, b.1 + pad, b.2, b.3 + pad)
     }
+
+    fn chart(&self) -> Chart {
+        let (x0, x1, y0, y1) = self.bounds();
+        let mut chart = Chart::new(
+            &self.title,
+            Axis::linear((x0, x1), "horizontal position x [m]"),
+            Axis::linear((y0, y1), "height y [m]"),
+        );
+        chart.equal = true;
+        // The road a little beyond the car (the equal scaling widens one range).
+        let (cx, half) = (0.5 * (x0 + x1), 1.5 * (x1 - x0));
+        let road: Vec<(f64, f64)> = (0..=600)
+            .map(|i| {
+                let x = cx - half + 2.0 * half * i as f64 / 600.0;
+                (x, (self.road)(x))
+            })
+            .collect();
+        let mut ground = road.clone();
+        ground.extend([(cx + half, y0 - 10.0), (cx - half, y0 - 10.0)]);
+        chart.shapes.push(Shape::Fill(ground, GROUND.to_rgba()));
+        let mut road = Series::data(road, ROAD);
+        road.width = 3;
+        chart.legend.push(LegendEntry::of("road", &road));
+        chart.shapes.push(Shape::Line(road));
+        for (pose, style) in &self.poses {
+            pose_shapes(&mut chart, self.model, pose, *style);
+        }
+        if let Some(note) = &self.note {
+            chart
+                .legend
+                .push(LegendEntry::new(note, FRAME.mix(0.3), 4, false));
+        }
+        chart
+    }
 }
 
 impl Draw for CarPicture<'_> {
@@ -245,251 +218,191 @@ impl Draw for CarPicture<'_> {
         (1400, 760)
     }
 
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
-        let fonts = Fonts::NORMAL;
-        let area = root.titled(&self.title, text(fonts.title))?;
-        let setup = |b: &mut ChartBuilder<'_, '_, DB>| {
-            b.margin(16)
-                .margin_top(8)
-                .margin_right(36)
-                .x_label_area_size(fonts.label * 2 + fonts.tick + 10)
-                .y_label_area_size(fonts.label * 2 + fonts.tick * 3);
-        };
-        // Equal axis scaling: measure the plotting area, then widen the
-        // narrower range so that one metre has the same pixels both ways.
-        let (pw, ph) = {
-            let mut b = ChartBuilder::on(&area);
-            setup(&mut b);
-            let probe = b.build_cartesian_2d(0.0..1.0, 0.0..1.0)?;
-            probe.plotting_area().dim_in_pixel()
-        };
-        let (x0, x1, y0, y1) = self.bounds();
-        let s = (pw as f64 / (x1 - x0)).min(ph as f64 / (y1 - y0));
-        let (cx, cy) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
-        let (hx, hy) = (0.5 * pw as f64 / s, 0.5 * ph as f64 / s);
-        let (x0, x1, y0, y1) = (cx - hx, cx + hx, cy - hy, cy + hy);
-        let mut b = ChartBuilder::on(&area);
-        setup(&mut b);
-        let mut chart = b.build_cartesian_2d(x0..x1, y0..y1)?;
-        chart
-            .configure_mesh()
-            .x_desc("x [m]")
-            .y_desc("y [m]")
-            .x_label_formatter(&ticks(x1 - x0))
-            .y_label_formatter(&ticks(y1 - y0))
-            .label_style(text(fonts.tick))
-            .axis_desc_style(text(fonts.label))
-            .light_line_style(RGBColor(240, 240, 240))
-            .bold_line_style(RGBColor(215, 215, 215))
-            .draw()?;
-        let o = chart.backend_coord(&(0.0, 0.0));
-        let e = chart.backend_coord(&(1.0, 1.0));
-        self.map.set(PixelMap {
-            origin: (o.0 as f64, o.1 as f64),
-            scale: ((e.0 - o.0) as f64, (o.1 - e.1) as f64),
-        });
-
-        // Ground and road.
-        let road: Vec<(f64, f64)> = (0..=400)
-            .map(|i| {
-                let x = x0 + (x1 - x0) * i as f64 / 400.0;
-                (x, (self.road)(x))
-            })
-            .collect();
-        let mut ground = road.clone();
-        ground.extend([(x1, y0), (x0, y0)]);
-        chart.draw_series(std::iter::once(Polygon::new(ground, GROUND.filled())))?;
-        chart
-            .draw_series(LineSeries::new(road, ROAD.stroke_width(3)))?
-            .label("road")
-            .legend(|(x, y)| PathElement::new([(x, y), (x + 24, y)], ROAD.stroke_width(3)));
-
-        for (pose, style) in &self.poses {
-            draw_pose(&mut chart, self.model, pose, *style, s)?;
-        }
-        if let Some(note) = &self.note {
-            let faint = FRAME.mix(0.3);
-            chart
-                .draw_series(std::iter::empty::<PathElement<(f64, f64)>>())?
-                .label(note)
-                .legend(move |(x, y)| {
-                    PathElement::new([(x, y), (x + 24, y)], faint.stroke_width(4))
-                });
-        }
-        let pts: Vec<(f64, f64)> = self
-            .poses
-            .iter()
-            .flat_map(|(p, _)| {
-                let mut v: Vec<(f64, f64)> = p
-                    .drawn_points(self.model)
-                    .into_iter()
-                    .map(|q| (q[0], q[1]))
-                    .collect();
-                for t in p.tire {
-                    for k in 0..8 {
-                        let a = k as f64 * std::f64::consts::FRAC_PI_4;
-                        v.push((t[0] + p.r0 * a.cos(), t[1] + p.r0 * a.sin()));
-                    }
-                }
-                v
-            })
-            .collect();
-        chart
-            .configure_series_labels()
-            .position(legend_corner([pts.as_slice()], (x0, x1), (y0, y1)))
-            .label_font(text(fonts.tick))
-            .background_style(WHITE.mix(0.9))
-            .border_style(RGBColor(160, 160, 160))
-            .draw()?;
-        Ok(())
+    fn draw<DB: DrawingBackend>(&self, canvas: &mut Canvas<'_, DB>) -> DrawResult<DB> {
+        let (w, h) = self.size();
+        canvas.chart(Rect::new(0, 0, w as i32, h as i32), &self.chart())
     }
 }
 
-type CarChart<'a, DB> = ChartContext<
-    'a,
-    DB,
-    Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
->;
-
-/// Draw one pose. `px_per_m` converts radii to pixels.
-fn draw_pose<DB: DrawingBackend>(
-    chart: &mut CarChart<'_, DB>,
-    model: &Model,
-    car: &CarPoints,
-    style: PoseStyle,
-    px_per_m: f64,
-) -> DrawResult<DB> {
+/// The shapes of one pose.
+fn pose_shapes(chart: &mut Chart, model: &Model, car: &CarPoints, style: PoseStyle) {
     let a = style.alpha;
+    let b = &car.body;
     let pt = |p: V2| (p[0], p[1]);
-    let radius = |m: f64| (m * px_per_m).round().max(1.0) as i32;
-    let label = |series: &mut SeriesAnno<'_, DB>, text: &str, colour: RGBAColor, width: u32| {
-        if style.legend {
-            series.label(text).legend(move |(x, y)| {
-                PathElement::new([(x, y), (x + 24, y)], colour.stroke_width(width))
-            });
+    let line = |chart: &mut Chart,
+                pts: Vec<(f64, f64)>,
+                colour: RGBAColor,
+                width: u32,
+                label: Option<&str>| {
+        let s = Series {
+            points: pts,
+            colour,
+            width,
+            dashed: false,
+            data: true,
+        };
+        if let (Some(l), true) = (label, style.legend) {
+            chart.legend.push(LegendEntry::of(l, &s));
         }
+        chart.shapes.push(Shape::Line(s));
     };
 
     // Body outline and the frame line rear hinge → CoM → front hinge.
-    let outline: Vec<(f64, f64)> = car
-        .outline_local(model)
+    let outline: Vec<(f64, f64)> = CarPoints::outline_local(model)
         .into_iter()
-        .map(|w| pt(car.frame_point(w)))
+        .map(|w| pt(b.frame_point(w)))
         .collect();
-    chart.draw_series(std::iter::once(Polygon::new(
-        outline.clone(),
-        FRAME.mix(0.10 * a).filled(),
-    )))?;
+    chart
+        .shapes
+        .push(Shape::Fill(outline.clone(), FRAME.mix(0.10 * a)));
     let mut closed = outline;
     closed.push(closed[0]);
-    chart.draw_series(std::iter::once(PathElement::new(
-        closed,
-        FRAME.mix(0.6 * a).stroke_width(2),
-    )))?;
-    let s = chart.draw_series(std::iter::once(PathElement::new(
-        vec![pt(car.hinge[1]), pt(car.com), pt(car.hinge[0])],
-        FRAME.mix(a).stroke_width(5),
-    )))?;
-    label(s, "frame: rear hinge – CoM – front hinge", FRAME.mix(a), 5);
+    line(chart, closed, FRAME.mix(0.6 * a), 2, None);
+    line(
+        chart,
+        vec![pt(b.hinge[1]), pt(b.frame_centre), pt(b.hinge[0])],
+        FRAME.mix(a),
+        5,
+        Some("frame: rear hinge – centre of mass – front hinge"),
+    );
 
     if car.wings {
-        let mut drew = false;
         for k in 0..2 {
-            let root = car.frame_point(car.strut_root_local(model, k));
-            chart.draw_series(std::iter::once(PathElement::new(
-                vec![pt(root), pt(car.wing[k])],
-                WING.mix(0.6 * a).stroke_width(2),
-            )))?;
+            let root = b.frame_point(CarPoints::strut_root_local(model, k));
+            line(
+                chart,
+                vec![pt(root), pt(b.wing[k])],
+                WING.mix(0.6 * a),
+                2,
+                None,
+            );
             // A flat plate of 0.28 m chord, trailing edge 8° up (as for
             // downforce), fixed in the frame.
-            let (sn, cs) = (car.pitch - 8f64.to_radians()).sin_cos();
-            let half = 0.14;
-            let w = car.wing[k];
-            let s = chart.draw_series(std::iter::once(PathElement::new(
+            let (sn, cs) = (b.pitch - 8f64.to_radians()).sin_cos();
+            let (half, w) = (0.14, b.wing[k]);
+            line(
+                chart,
                 vec![
                     (w[0] - half * cs, w[1] - half * sn),
                     (w[0] + half * cs, w[1] + half * sn),
                 ],
-                WING.mix(a).stroke_width(6),
-            )))?;
-            if !drew {
-                label(s, "wings at w_F, w_R", WING.mix(a), 6);
-                drew = true;
-            }
+                WING.mix(a),
+                6,
+                (k == 0).then_some("wings"),
+            );
         }
     }
 
-    // Links, hinges.
-    let s = chart.draw_series((0..2).map(|k| {
-        PathElement::new(
-            vec![pt(car.hinge[k]), pt(car.hub[k])],
-            LINK.mix(a).stroke_width(6),
-        )
-    }))?;
-    label(s, "suspension links (hinge → hub)", LINK.mix(a), 6);
-    chart.draw_series((0..2).map(|k| Circle::new(pt(car.hinge[k]), 6, LINK.mix(a).filled())))?;
+    // Links and hinges.
+    for k in 0..2 {
+        line(
+            chart,
+            vec![pt(b.hinge[k]), pt(b.hub[k])],
+            LINK.mix(a),
+            6,
+            (k == 0).then_some("suspension links, hinge to hub"),
+        );
+        chart.shapes.push(Shape::Dot {
+            centre: pt(b.hinge[k]),
+            radius: 6,
+            colour: LINK.mix(a),
+        });
+    }
 
-    // Tire belts: circle of radius r0 around (hub.x, y_t) and a mark at theta_t.
-    let tire = TIRE.mix(a);
-    let s = chart.draw_series(
-        (0..2).map(|k| Circle::new(pt(car.tire[k]), radius(car.r0), tire.stroke_width(4))),
-    )?;
-    label(s, "tire belt (radius r0), mark at θ_t", tire, 4);
-    chart.draw_series((0..2).map(|k| {
+    // Tire belts: a ring of radius r0 around (hub x, y_t), a mark at theta_t.
+    for k in 0..2 {
+        let c = b.tire_centre[k];
+        chart.shapes.push(Shape::Ring {
+            centre: pt(c),
+            radius: car.r0,
+            width: 4,
+            colour: TIRE.mix(a),
+        });
         let (sn, cs) = car.tire_angle[k].sin_cos();
-        let c = car.tire[k];
         let (r_in, r_out) = (0.72 * car.r0, car.r0);
-        PathElement::new(
+        line(
+            chart,
             vec![
                 (c[0] + r_in * cs, c[1] + r_in * sn),
                 (c[0] + r_out * cs, c[1] + r_out * sn),
             ],
-            tire.stroke_width(5),
-        )
-    }))?;
+            TIRE.mix(a),
+            5,
+            None,
+        );
+    }
+    if style.legend {
+        chart.legend.push(LegendEntry::new(
+            "tire belt (radius r0) with a mark at its angle",
+            TIRE.mix(a),
+            4,
+            false,
+        ));
+    }
 
-    // Wheels: rim circle around the hub and a spoke at theta_w.
+    // Wheels: a rim ring around the hub and a spoke at theta_w.
     let rim_r = RIM_FRACTION * car.r0;
-    let rim = RIM.mix(a);
-    let s = chart.draw_series(
-        (0..2).map(|k| Circle::new(pt(car.hub[k]), radius(rim_r), rim.stroke_width(3))),
-    )?;
-    label(s, "wheel rim, spoke at θ_w", rim, 3);
-    chart.draw_series((0..2).map(|k| {
+    for k in 0..2 {
+        let h = b.hub[k];
+        chart.shapes.push(Shape::Ring {
+            centre: pt(h),
+            radius: rim_r,
+            width: 3,
+            colour: RIM.mix(a),
+        });
         let (sn, cs) = car.wheel_angle[k].sin_cos();
-        let h = car.hub[k];
-        PathElement::new(
+        line(
+            chart,
             vec![pt(h), (h[0] + rim_r * cs, h[1] + rim_r * sn)],
-            rim.stroke_width(3),
-        )
-    }))?;
-    chart.draw_series((0..2).map(|k| Circle::new(pt(car.hub[k]), 5, rim.filled())))?;
+            RIM.mix(a),
+            3,
+            None,
+        );
+        chart.shapes.push(Shape::Dot {
+            centre: pt(h),
+            radius: 5,
+            colour: RIM.mix(a),
+        });
+    }
+    if style.legend {
+        chart.legend.push(LegendEntry::new(
+            "wheel rim with a spoke at its angle",
+            RIM.mix(a),
+            3,
+            false,
+        ));
+    }
 
     // Centre of mass: a ringed cross.
-    let black = BLACK.mix(a);
-    let c = pt(car.com);
+    let c = pt(b.frame_centre);
     let d = 0.035;
-    let s = chart.draw_series(std::iter::once(Circle::new(
-        c,
-        radius(d),
-        black.stroke_width(2),
-    )))?;
-    label(s, "frame centre of mass", black, 2);
-    chart.draw_series([
-        PathElement::new(vec![(c.0 - d, c.1), (c.0 + d, c.1)], black.stroke_width(2)),
-        PathElement::new(vec![(c.0, c.1 - d), (c.0, c.1 + d)], black.stroke_width(2)),
-    ])?;
-    Ok(())
-}
-
-type SeriesAnno<'a, DB> = plotters::chart::SeriesAnno<'a, DB>;
-
-/// `v` with 3 significant digits, plain or in exponent form.
-fn short(v: f64) -> String {
-    if v != 0.0 && (v.abs() < 1e-2 || v.abs() >= 1e4) {
-        format!("{v:.2e}")
-    } else {
-        format!("{}", (v * 1e3).round() / 1e3)
+    chart.shapes.push(Shape::Ring {
+        centre: c,
+        radius: d,
+        width: 2,
+        colour: BLACK.mix(a),
+    });
+    line(
+        chart,
+        vec![(c.0 - d, c.1), (c.0 + d, c.1)],
+        BLACK.mix(a),
+        2,
+        None,
+    );
+    line(
+        chart,
+        vec![(c.0, c.1 - d), (c.0, c.1 + d)],
+        BLACK.mix(a),
+        2,
+        None,
+    );
+    if style.legend {
+        chart.legend.push(LegendEntry::new(
+            "frame centre of mass",
+            BLACK.mix(a),
+            2,
+            false,
+        ));
     }
 }
 
@@ -517,38 +430,62 @@ pub fn car_pose_on_road(
     title: &str,
     path: &Path,
 ) -> Result<()> {
-    draw_car(
-        model,
-        &[(
-            q,
-            PoseStyle {
-                alpha: 1.0,
-                legend: true,
-            },
-        )],
-        road,
-        title,
-        None,
-        path,
-    )
-    .map(|_| ())
+    save(&pose_picture(model, q, road, title)?, path)?;
+    Ok(())
+}
+
+/// The picture of [`car_pose_on_road`].
+pub(crate) fn pose_picture<'a>(
+    model: &'a Model,
+    q: &[f64; NQ],
+    road: &'a dyn Fn(f64) -> f64,
+    title: &str,
+) -> Result<CarPicture<'a>> {
+    let bold = PoseStyle {
+        alpha: 1.0,
+        legend: true,
+    };
+    car_picture(model, &[(q, bold)], road, title, None)
 }
 
 /// Draw a mode shape: the equilibrium `q_eq` faint and the pose
-/// `q_eq + scale·shape` bold (flat road). See [`mode_scale`] for a scale
-/// that makes the largest displacement visible.
+/// `q_eq + scale·shape` bold (flat road), the scale chosen so that the
+/// drawn point that moves most moves `largest` metres (see [`mode_scale`]);
+/// the title says so.
 pub fn mode_shape(
     model: &Model,
     q_eq: &[f64; NQ],
     shape: &[f64; NQ],
-    scale: f64,
+    largest: f64,
     title: &str,
     path: &Path,
 ) -> Result<()> {
+    save(&mode_picture(model, q_eq, shape, largest, title)?, path)?;
+    Ok(())
+}
+
+/// The picture of [`mode_shape`].
+pub(crate) fn mode_picture<'a>(
+    model: &'a Model,
+    q_eq: &[f64; NQ],
+    shape: &[f64; NQ],
+    largest: f64,
+    title: &str,
+) -> Result<CarPicture<'a>> {
     check_q(shape, "mode shape")?;
-    if !scale.is_finite() {
-        bail!("mode shape scale {scale} is not finite");
+    if !(largest.is_finite() && largest > 0.0) {
+        bail!("mode shape motion {largest} m is not a positive length");
     }
+    let (scale, title) = match mode_scale(model, q_eq, shape, largest) {
+        Some(s) => (
+            s,
+            format!(
+                "{title} — motion scaled so the largest is {}",
+                length(largest)
+            ),
+        ),
+        None => (0.0, format!("{title} — no motion")),
+    };
     let q: [f64; NQ] = std::array::from_fn(|i| q_eq[i] + scale * shape[i]);
     let poses = [
         (
@@ -566,8 +503,22 @@ pub fn mode_shape(
             },
         ),
     ];
-    let note = format!("faint: equilibrium; bold: + {} × shape", short(scale));
-    draw_car(model, &poses, &|_| 0.0, title, Some(note), path).map(|_| ())
+    car_picture(
+        model,
+        &poses,
+        &|_| 0.0,
+        &title,
+        Some("faint: the equilibrium".into()),
+    )
+}
+
+/// A length in cm below 1 m, else in m.
+fn length(m: f64) -> String {
+    if m < 1.0 {
+        format!("{} cm", (m * 1000.0).round() / 10.0)
+    } else {
+        format!("{m} m")
+    }
 }
 
 /// The scale that moves the drawn point that moves most (centre of mass,
@@ -591,14 +542,13 @@ pub fn mode_scale(model: &Model, q_eq: &[f64; NQ], shape: &[f64; NQ], target: f6
     (per_unit > 0.0).then(|| target / per_unit)
 }
 
-fn draw_car(
-    model: &Model,
+fn car_picture<'a>(
+    model: &'a Model,
     poses: &[(&[f64; NQ], PoseStyle)],
-    road: &dyn Fn(f64) -> f64,
+    road: &'a dyn Fn(f64) -> f64,
     title: &str,
     note: Option<String>,
-    path: &Path,
-) -> Result<PixelMap> {
+) -> Result<CarPicture<'a>> {
     for (q, _) in poses {
         check_q(q, "pose")?;
     }
@@ -611,30 +561,10 @@ fn draw_car(
         road,
         title: title.to_string(),
         note,
-        map: Cell::new(PixelMap::default()),
     };
     let (x0, x1, y0, y1) = picture.bounds();
     if !(x1 - x0).is_finite() || x1 - x0 > 100.0 || y1 - y0 > 100.0 {
         bail!("the pose spans more than 100 m; not drawn");
     }
-    save_png(&picture, path)?;
-    Ok(picture.map.get())
-}
-
-#[cfg(test)]
-pub(crate) fn draw_car_for_test(model: &Model, q: &[f64; NQ], path: &Path) -> Result<PixelMap> {
-    draw_car(
-        model,
-        &[(
-            q,
-            PoseStyle {
-                alpha: 1.0,
-                legend: true,
-            },
-        )],
-        &|_| 0.0,
-        "test",
-        None,
-        path,
-    )
+    Ok(picture)
 }

@@ -1,6 +1,7 @@
 //! Pictures: time series of a run, the car drawn to scale in a pose or a
-//! mode shape, and Bode plots. Every picture is a PNG (and, for the time
-//! series, also an SVG) with axes, units and legends.
+//! mode shape, Bode plots and parameter sweeps. Every picture is a PNG with
+//! an SVG beside it, drawn in one style (`style.rs`: fonts, colours, ticks,
+//! legends) with human titles and units from one table (`labels.rs`).
 //!
 //! Text is drawn by plotters' pure-Rust `ab_glyph` backend from DejaVu Sans,
 //! compiled into the binary (`host/assets/fonts/`, licence beside it), so no
@@ -10,16 +11,19 @@
 
 mod bode;
 mod car;
-mod figure;
+pub mod labels;
 mod run;
 mod series;
+mod style;
+mod sweep;
 #[cfg(test)]
 mod tests;
 
 pub use bode::{bode, BodeCurve};
 pub use car::{car_pose, car_pose_on_road, mode_scale, mode_shape, CarPoints};
 pub use run::run_pictures;
-pub use series::{crossing_time, decimate, time_series, time_series_compare, time_series_with};
+pub use series::{crossing_time, time_series, time_series_compare, time_series_with};
+pub use sweep::sweep_plot;
 
 use anyhow::{bail, Result};
 use std::sync::OnceLock;

@@ -7,7 +7,7 @@ use halfcar_core::{Model, NQ};
 use std::path::{Path, PathBuf};
 
 /// Time series of `trace` (see [`super::time_series`]) and the car at the
-/// start (`car_start.png`) and at the end (`car_end.png`) of the run on
+/// start (`car_start.png`/`.svg`) and at the end (`car_end.png`/`.svg`) of the run on
 /// `road(x)`, in `out_dir`; `note` (e.g. "wings on") goes into every title.
 pub fn run_pictures(
     model: &Model,
@@ -42,6 +42,7 @@ pub fn run_pictures(
     ] {
         let path = out_dir.join(name);
         car_pose_on_road(model, q, road, &title, &path)?;
+        files.push(path.with_extension("svg"));
         files.push(path);
     }
     Ok(files)

@@ -1,14 +1,17 @@
-//! Time series of a run (MODEL.md analysis 6 and 7): forward speed with the
-//! 80 km/h crossing, frame displacements, tire normal forces, rear link
+//! Time series of a run (docs/model.md analyses 6 and 7): forward speed
+//! with the 80 km/h crossing, frame displacements, tire loads, rear link
 //! angle and pitch, one figure each plus an overview, for one trace or
-//! several overlaid.
+//! several overlaid. Lines are drawn at full resolution; the style thins
+//! them per pixel column.
 
-use super::figure::{
-    colour, legend_corner, padded_range, save_png, save_svg, text, ticks, Draw, DrawResult, Fonts,
+use super::labels::{capitalised, label, with_unit};
+use super::style::{
+    colour, padded_range, save, Axis, Canvas, Chart, Draw, DrawResult, Fonts, LegendEntry, Rect,
+    Series, Shape,
 };
 use crate::trace::Trace;
 use anyhow::{bail, Context, Result};
-use plotters::coord::Shift;
+use halfcar_core::record::{column_index, COLUMNS};
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
 
@@ -16,47 +19,6 @@ use std::path::{Path, PathBuf};
 const V80: f64 = 80.0 / 3.6;
 /// Length of the `overview_start` window [s].
 const START_WINDOW: f64 = 5.0;
-/// Points per plotted line at most (min/max pairs, see [`decimate`]).
-const MAX_POINTS: usize = 4000;
-
-/// Reduce `(x, y)` to at most `max_points` points for plotting, keeping the
-/// envelope: the rows are cut into `max_points / 2` equal buckets and each
-/// bucket gives its minimum and maximum, in time order. Non-finite points
-/// are dropped. Short series are returned whole.
-pub fn decimate(x: &[f64], y: &[f64], max_points: usize) -> Vec<(f64, f64)> {
-    let n = x.len().min(y.len());
-    let finite = |i: usize| x[i].is_finite() && y[i].is_finite();
-    if n <= max_points.max(4) {
-        return (0..n)
-            .filter(|&i| finite(i))
-            .map(|i| (x[i], y[i]))
-            .collect();
-    }
-    let buckets = (max_points / 2).max(2);
-    let size = n.div_ceil(buckets);
-    let mut out = Vec::with_capacity(2 * buckets);
-    for start in (0..n).step_by(size) {
-        let end = (start + size).min(n);
-        let mut lo: Option<usize> = None;
-        let mut hi: Option<usize> = None;
-        for i in (start..end).filter(|&i| finite(i)) {
-            if lo.is_none_or(|j| y[i] < y[j]) {
-                lo = Some(i);
-            }
-            if hi.is_none_or(|j| y[i] > y[j]) {
-                hi = Some(i);
-            }
-        }
-        if let (Some(a), Some(b)) = (lo, hi) {
-            let (a, b) = (a.min(b), a.max(b));
-            out.push((x[a], y[a]));
-            if b != a {
-                out.push((x[b], y[b]));
-            }
-        }
-    }
-    out
-}
 
 /// First upward crossing of `level` by `v(t)`, linearly interpolated
 /// between the two rows around it (as `simulate` reports it).
@@ -88,13 +50,59 @@ struct Mark {
 #[derive(Clone)]
 struct Panel {
     title: String,
-    y_desc: String,
+    y_title: String,
     lines: Vec<Line>,
     marks: Vec<Mark>,
     /// A dashed horizontal reference line and its legend label.
     level: Option<(f64, String)>,
-    /// A right-hand axis showing the left value times a factor.
+    /// A right-hand axis showing the left value times a factor, and its title.
     secondary: Option<(f64, String)>,
+}
+
+impl Panel {
+    /// The chart of this panel over the time range `x`.
+    fn chart(&self, x: (f64, f64)) -> Chart {
+        let ys = self
+            .lines
+            .iter()
+            .flat_map(|l| l.points.iter().map(|p| p.1))
+            .chain(self.level.as_ref().map(|l| l.0));
+        let y = padded_range(ys, 0.06);
+        let mut chart = Chart::new(
+            &self.title,
+            Axis::linear(x, "time [s]"),
+            Axis::linear(y, &self.y_title),
+        );
+        chart.y2 = self.secondary.clone();
+        if let Some((level, label)) = &self.level {
+            let s = Series::reference(vec![(x.0, *level), (x.1, *level)]);
+            chart.legend.push(LegendEntry::of(label, &s));
+            chart.shapes.push(Shape::Line(s));
+        }
+        // One line alone needs no legend: the axis title names it.
+        let legend = self.lines.len() > 1 || self.level.is_some();
+        for line in &self.lines {
+            let s = Series::data(line.points.clone(), line.colour);
+            if legend {
+                chart.legend.push(LegendEntry::of(&line.label, &s));
+            }
+            chart.shapes.push(Shape::Line(s));
+        }
+        for (i, mark) in self.marks.iter().enumerate() {
+            let mut s = Series::reference(vec![(mark.x, y.0), (mark.x, y.1)]);
+            s.colour = mark.colour.to_rgba();
+            chart.shapes.push(Shape::Line(s));
+            // Right of the line near the bottom (a rising speed leaves that
+            // free), stacked upwards for several traces.
+            chart.shapes.push(Shape::Label {
+                at: (mark.x, y.0 + (0.05 + 0.09 * i as f64) * (y.1 - y.0)),
+                text: mark.label.clone(),
+                colour: mark.colour,
+                offset: (8, -24),
+            });
+        }
+        chart
+    }
 }
 
 /// Panels in a grid, sharing the time axis range.
@@ -111,128 +119,23 @@ impl Draw for Figure {
         self.size
     }
 
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
+    fn draw<DB: DrawingBackend>(&self, canvas: &mut Canvas<'_, DB>) -> DrawResult<DB> {
+        canvas.fonts = self.fonts;
         let rows = self.panels.len().div_ceil(self.columns);
-        let areas = root.split_evenly((rows, self.columns));
-        for (panel, area) in self.panels.iter().zip(&areas) {
-            draw_panel(area, panel, self.x_range, self.fonts)?;
+        let (w, h) = (
+            self.size.0 as i32 / self.columns as i32,
+            self.size.1 as i32 / rows as i32,
+        );
+        for (i, panel) in self.panels.iter().enumerate() {
+            let (r, c) = ((i / self.columns) as i32, (i % self.columns) as i32);
+            let cell = Rect::new(c * w, r * h, (c + 1) * w, (r + 1) * h);
+            canvas.chart(cell, &panel.chart(self.x_range))?;
         }
         Ok(())
     }
 }
 
-fn draw_panel<DB: DrawingBackend>(
-    area: &DrawingArea<DB, Shift>,
-    panel: &Panel,
-    x: (f64, f64),
-    fonts: Fonts,
-) -> DrawResult<DB> {
-    let ys = panel
-        .lines
-        .iter()
-        .flat_map(|l| l.points.iter().map(|p| p.1))
-        .chain(panel.level.as_ref().map(|l| l.0));
-    let y = padded_range(ys, 0.06);
-    let mut builder = ChartBuilder::on(area);
-    builder
-        .caption(&panel.title, text(fonts.title))
-        .margin(12)
-        .margin_right(if panel.secondary.is_some() { 12 } else { 28 })
-        .x_label_area_size(fonts.label * 5 / 2 + fonts.tick)
-        .y_label_area_size(fonts.label * 2 + fonts.tick * 4);
-    if panel.secondary.is_some() {
-        builder.right_y_label_area_size(fonts.label * 2 + fonts.tick * 3);
-    }
-    let chart = builder.build_cartesian_2d(x.0..x.1, y.0..y.1)?;
-    let mut chart = chart.set_secondary_coord(x.0..x.1, {
-        let f = panel.secondary.as_ref().map_or(1.0, |s| s.0);
-        (y.0 * f)..(y.1 * f)
-    });
-    chart
-        .configure_mesh()
-        .x_desc("time t [s]")
-        .y_desc(&panel.y_desc)
-        .x_label_formatter(&ticks(x.1 - x.0))
-        .y_label_formatter(&ticks(y.1 - y.0))
-        .label_style(text(fonts.tick))
-        .axis_desc_style(text(fonts.label))
-        .light_line_style(RGBColor(235, 235, 235))
-        .bold_line_style(RGBColor(205, 205, 205))
-        .draw()?;
-    if let Some((_, desc)) = &panel.secondary {
-        chart
-            .configure_secondary_axes()
-            .y_desc(desc)
-            .y_label_formatter(&ticks(
-                (y.1 - y.0) * panel.secondary.as_ref().map_or(1.0, |s| s.0),
-            ))
-            .label_style(text(fonts.tick))
-            .axis_desc_style(text(fonts.label))
-            .draw()?;
-    }
-    if let Some((level, label)) = &panel.level {
-        let grey = RGBColor(110, 110, 110);
-        chart
-            .draw_series(DashedLineSeries::new(
-                [(x.0, *level), (x.1, *level)],
-                10,
-                6,
-                grey.stroke_width(2),
-            ))?
-            .label(label)
-            .legend(move |(px, py)| {
-                PathElement::new([(px, py), (px + 24, py)], grey.stroke_width(2))
-            });
-    }
-    for line in &panel.lines {
-        let c = line.colour;
-        chart
-            .draw_series(LineSeries::new(
-                line.points.iter().copied(),
-                c.stroke_width(2),
-            ))?
-            .label(&line.label)
-            .legend(move |(px, py)| PathElement::new([(px, py), (px + 24, py)], c.stroke_width(3)));
-    }
-    for (i, mark) in panel.marks.iter().enumerate() {
-        let style = mark.colour.stroke_width(2);
-        chart.draw_series(DashedLineSeries::new(
-            [(mark.x, y.0), (mark.x, y.1)],
-            6,
-            4,
-            style,
-        ))?;
-        // Labels right of the line near the bottom (a rising speed leaves
-        // that free), stacked upwards for several traces; left of the line
-        // when the text would run past the right edge.
-        let label = text(fonts.tick).color(&mark.colour);
-        let (w_px, _) = chart
-            .plotting_area()
-            .estimate_text_size(&mark.label, &label)?;
-        let (plot_w, _) = chart.plotting_area().dim_in_pixel();
-        let per_px = (x.1 - x.0) / plot_w.max(1) as f64;
-        let gap = 8.0 * per_px;
-        let fits = mark.x + gap + w_px as f64 * per_px < x.1;
-        let tx = if fits {
-            mark.x + gap
-        } else {
-            mark.x - gap - w_px as f64 * per_px
-        };
-        let at = (tx, y.0 + (0.12 + 0.07 * i as f64) * (y.1 - y.0));
-        chart.draw_series(std::iter::once(Text::new(mark.label.clone(), at, label)))?;
-    }
-    let corner = legend_corner(panel.lines.iter().map(|l| l.points.as_slice()), x, y);
-    chart
-        .configure_series_labels()
-        .position(corner)
-        .label_font(text(fonts.tick))
-        .background_style(WHITE.mix(0.85))
-        .border_style(RGBColor(160, 160, 160))
-        .draw()?;
-    Ok(())
-}
-
-/// The columns a time-series figure needs, decimated.
+/// The columns a time-series figure needs, in display units.
 struct Prepared {
     time: (f64, f64),
     speed_kmh: Vec<(f64, f64)>,
@@ -262,8 +165,10 @@ impl Prepared {
         let rows = t_all.partition_point(|&t| t <= until).max(2);
         let t = &t_all[..rows];
         let scaled = |name: &str, f: &dyn Fn(f64) -> f64| -> Result<Vec<(f64, f64)>> {
-            let y: Vec<f64> = col(name)?[..rows].iter().map(|&v| f(v)).collect();
-            Ok(decimate(t, &y, MAX_POINTS))
+            Ok(t.iter()
+                .zip(&col(name)?[..rows])
+                .map(|(&t, &v)| (t, f(v)))
+                .collect())
         };
         let speed = &col("speed")?[..rows];
         let y0 = col("q.y_f")?[0];
@@ -283,10 +188,15 @@ impl Prepared {
     }
 }
 
-fn panel(title: &str, y_desc: &str, lines: Vec<Line>) -> Panel {
+/// The SI unit of a recorded column.
+fn si_unit(column: &str) -> &'static str {
+    column_index(column).map_or("", |i| COLUMNS[i].unit)
+}
+
+fn panel(title: &str, y_title: String, lines: Vec<Line>) -> Panel {
     Panel {
         title: title.into(),
-        y_desc: y_desc.into(),
+        y_title,
         lines,
         marks: Vec::new(),
         level: None,
@@ -302,7 +212,7 @@ fn figures(
     note: &str,
 ) -> (Vec<(&'static str, Vec<Panel>)>, Vec<Panel>) {
     let single = traces.len() == 1;
-    let label = |i: usize, what: &str| {
+    let line_label = |i: usize, what: &str| {
         if single {
             what.to_string()
         } else {
@@ -314,7 +224,7 @@ fn figures(
             .iter()
             .enumerate()
             .map(|(i, (_, p))| Line {
-                label: label(i, what),
+                label: line_label(i, what),
                 colour: colour(i),
                 points: get(p).clone(),
             })
@@ -328,12 +238,13 @@ fn figures(
         }
     };
 
+    let speed_label = label("speed");
     let mut speed = panel(
-        &titled("Forward speed ẋ_f"),
-        "speed [km/h]",
-        lines("ẋ_f", &|p| &p.speed_kmh),
+        &titled(&capitalised(speed_label)),
+        with_unit(speed_label, "km/h"),
+        lines(speed_label, &|p| &p.speed_kmh),
     );
-    speed.secondary = Some((1.0 / 3.6, "speed [m/s]".into()));
+    speed.secondary = Some((1.0 / 3.6, with_unit(speed_label, si_unit("speed"))));
     speed.level = Some((80.0, "80 km/h".into()));
     speed.marks = traces
         .iter()
@@ -350,44 +261,51 @@ fn figures(
             })
         })
         .collect();
+    let x_label = label("q.x_f");
     let x_f = panel(
-        &titled("Horizontal frame displacement"),
-        "x_f [m]",
-        lines("x_f", &|p| &p.x_f),
+        &titled(&capitalised(x_label)),
+        with_unit(x_label, si_unit("q.x_f")),
+        lines(x_label, &|p| &p.x_f),
     );
+    let y_label = format!("{} change", label("q.y_f"));
     let y_f = panel(
-        &titled("Vertical frame displacement"),
-        "y_f − y_f(0) [mm]",
-        lines("y_f − y_f(0)", &|p| &p.y_f_mm),
+        &titled(&capitalised(&format!("{y_label} from the start"))),
+        with_unit(&y_label, "mm"),
+        lines(&y_label, &|p| &p.y_f_mm),
     );
+    let beta_label = label("q.beta_R");
     let beta = panel(
-        &titled("Rear link angle"),
-        "β_R [deg]",
-        lines("β_R", &|p| &p.beta_r_deg),
+        &titled(&format!(
+            "{} (180° = pointing straight back)",
+            capitalised(beta_label)
+        )),
+        with_unit(beta_label, "deg"),
+        lines(beta_label, &|p| &p.beta_r_deg),
     );
+    let pitch_label = label("q.theta_f");
     let pitch = panel(
-        &titled("Frame pitch (nose up +)"),
-        "θ_f [deg]",
-        lines("θ_f", &|p| &p.pitch_deg),
+        &titled(&format!("{} (nose up +)", capitalised(pitch_label))),
+        with_unit(pitch_label, "deg"),
+        lines(pitch_label, &|p| &p.pitch_deg),
     );
-    let force_lines = |axle: usize| lines(["F_n,F", "F_n,R"][axle], &|p| &p.force[axle]);
+    let force_name = ["normal_force_F", "normal_force_R"];
+    let force_lines = |axle: usize| lines(label(force_name[axle]), &|p| &p.force[axle]);
     let forces = if single {
         let mut front = force_lines(0);
         let mut rear = force_lines(1);
-        front[0].label = "front F_n,F".into();
-        rear[0].label = "rear F_n,R".into();
         rear[0].colour = colour(1);
         front.append(&mut rear);
         vec![panel(
-            &titled("Tire normal forces"),
-            "normal force [N]",
+            &titled("Tire loads"),
+            with_unit("tire load", si_unit("normal_force_F")),
             front,
         )]
     } else {
         let mk = |axle: usize| {
+            let l = label(force_name[axle]);
             panel(
-                &titled(["Front tire normal force", "Rear tire normal force"][axle]),
-                ["F_n,F [N]", "F_n,R [N]"][axle],
+                &titled(&capitalised(l)),
+                with_unit(l, si_unit(force_name[axle])),
                 force_lines(axle),
             )
         };
@@ -439,6 +357,18 @@ pub fn time_series_with(
     prefix: &str,
     note: &str,
 ) -> Result<Vec<PathBuf>> {
+    let figures = build(traces, note)?;
+    std::fs::create_dir_all(out_dir)
+        .with_context(|| format!("cannot create output folder {}", out_dir.display()))?;
+    let mut written = Vec::new();
+    for (name, figure) in figures {
+        written.extend(save(&figure, &out_dir.join(format!("{prefix}{name}.png")))?);
+    }
+    Ok(written)
+}
+
+/// Every figure of [`time_series_with`], by file stem.
+fn build(traces: &[(&str, &Trace)], note: &str) -> Result<Vec<(&'static str, Figure)>> {
     if traces.is_empty() {
         bail!("no trace to plot");
     }
@@ -467,46 +397,28 @@ pub fn time_series_with(
     let prepared = prepare(f64::INFINITY)?;
     let x_range = span(&prepared);
     let (singles, overview) = figures(&prepared, note);
-    std::fs::create_dir_all(out_dir)
-        .with_context(|| format!("cannot create output folder {}", out_dir.display()))?;
-    let mut written = Vec::new();
-    let mut save = |name: &str, figure: Figure| -> Result<()> {
-        for (ext, png) in [("png", true), ("svg", false)] {
-            let path = out_dir.join(format!("{prefix}{name}.{ext}"));
-            if png {
-                save_png(&figure, &path)?;
-            } else {
-                save_svg(&figure, &path)?;
-            }
-            written.push(path);
-        }
-        Ok(())
-    };
+    let mut out = Vec::new();
     for (name, panels) in singles {
         let rows = panels.len() as u32;
         let size = (1200, 560 * rows.max(1) + 40 * (rows == 1) as u32);
-        save(
-            name,
-            Figure {
-                panels,
-                columns: 1,
-                size,
-                x_range,
-                fonts: Fonts::NORMAL,
-            },
-        )?;
+        let figure = Figure {
+            panels,
+            columns: 1,
+            size,
+            x_range,
+            fonts: Fonts::NORMAL,
+        };
+        out.push((name, figure));
     }
     let overview_size = (1800, 1500);
-    save(
-        "overview",
-        Figure {
-            panels: overview,
-            columns: 2,
-            size: overview_size,
-            x_range,
-            fonts: Fonts::SMALL,
-        },
-    )?;
+    let figure = Figure {
+        panels: overview,
+        columns: 2,
+        size: overview_size,
+        x_range,
+        fonts: Fonts::SMALL,
+    };
+    out.push(("overview", figure));
     // The start, where the transients are, when a long run would squeeze it.
     if x_range.1 - x_range.0 > 2.0 * START_WINDOW {
         let start = prepare(x_range.0 + START_WINDOW)?;
@@ -516,45 +428,30 @@ pub fn time_series_with(
             format!("{note}, first {START_WINDOW} s")
         };
         let (_, panels) = figures(&start, &note);
-        let x_range = span(&start);
-        save(
-            "overview_start",
-            Figure {
-                panels,
-                columns: 2,
-                size: overview_size,
-                x_range,
-                fonts: Fonts::SMALL,
-            },
-        )?;
+        let figure = Figure {
+            panels,
+            columns: 2,
+            size: overview_size,
+            x_range: span(&start),
+            fonts: Fonts::SMALL,
+        };
+        out.push(("overview_start", figure));
     }
-    Ok(written)
+    Ok(out)
+}
+
+/// The figures of `traces` (as [`time_series_with`] draws them) for the tests.
+#[cfg(test)]
+pub(crate) fn figures_for_test(
+    traces: &[(&str, &Trace)],
+    note: &str,
+) -> Vec<(&'static str, impl Draw)> {
+    build(traces, note).unwrap()
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn decimate_keeps_short_series_and_the_envelope_of_long_ones() {
-        let x: Vec<f64> = (0..10).map(f64::from).collect();
-        assert_eq!(decimate(&x, &x, 100).len(), 10);
-        // A fast oscillation under a slow ramp: the extremes must survive.
-        let n = 60_000;
-        let t: Vec<f64> = (0..n).map(|i| i as f64 * 1e-3).collect();
-        let y: Vec<f64> = t.iter().map(|&t| t + (900.0 * t).sin()).collect();
-        let d = decimate(&t, &y, 1000);
-        assert!(d.len() <= 1000 && d.len() > 900, "{} points", d.len());
-        let max = |v: &mut dyn Iterator<Item = f64>| v.fold(f64::NEG_INFINITY, f64::max);
-        let min = |v: &mut dyn Iterator<Item = f64>| v.fold(f64::INFINITY, f64::min);
-        assert_eq!(max(&mut d.iter().map(|p| p.1)), max(&mut y.iter().copied()));
-        assert_eq!(min(&mut d.iter().map(|p| p.1)), min(&mut y.iter().copied()));
-        assert!(d.windows(2).all(|w| w[0].0 < w[1].0), "time order");
-        // Non-finite points are dropped.
-        let mut z = y.clone();
-        z[5] = f64::NAN;
-        assert!(decimate(&t[..10], &z[..10], 100).len() == 9);
-    }
 
     #[test]
     fn crossing_is_interpolated_within_the_row() {
