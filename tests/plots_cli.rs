@@ -212,3 +212,132 @@ fn sweep_draws_its_figure_in_words() {
     assert!(!svg.contains("time_to_80kmh_s"), "raw column name");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The pictures of the gallery in docs/plots.md: `(name in docs/plots/,
+/// folder, file the command writes there)`, and the commands that make them.
+const GALLERY: [(&str, &str, &str); 12] = [
+    ("start-speed.png", "start", "speed.png"),
+    ("start-normal_forces.png", "start", "normal_forces.png"),
+    ("start-pitch.png", "start", "pitch.png"),
+    ("start-overview_start.png", "start", "overview_start.png"),
+    ("start-car_end.png", "start", "car_end.png"),
+    ("equilibrium.png", "equilibrium", "equilibrium.png"),
+    ("mode_03.png", "modes", "mode_03.png"),
+    (
+        "bode-road-front-heave.png",
+        "frf-road",
+        "bode_road-front_heave.png",
+    ),
+    (
+        "bode-torque-rear-normal_force_R.png",
+        "frf-torque",
+        "bode_torque-rear_normal_force_R.png",
+    ),
+    ("rough-normal_forces.png", "rough", "normal_forces.png"),
+    ("rough-overview.png", "rough", "overview.png"),
+    ("sweep-k_s_r.png", "sweep", "sweep.png"),
+];
+
+/// Run the commands of the gallery with their output under `dir`.
+fn make_gallery(dir: &Path) {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let rough = root.join("examples/iso8608-class-c.toml");
+    let out = |name: &str| dir.join(name).to_str().unwrap().to_string();
+    let runs: Vec<Vec<String>> = vec![
+        vec!["simulate".into(), "--out".into(), out("start")],
+        vec!["equilibrium".into(), "--out".into(), out("equilibrium")],
+        vec!["modes".into(), "--out".into(), out("modes")],
+        vec![
+            "frf".into(),
+            "--input".into(),
+            "road-front".into(),
+            "--output".into(),
+            "heave".into(),
+            "--out".into(),
+            out("frf-road"),
+        ],
+        vec![
+            "frf".into(),
+            "--input".into(),
+            "torque-rear".into(),
+            "--output".into(),
+            "normal_force_R".into(),
+            "--out".into(),
+            out("frf-torque"),
+        ],
+        vec![
+            "simulate".into(),
+            "--scenario".into(),
+            rough.to_str().unwrap().into(),
+            "--out".into(),
+            out("rough"),
+        ],
+        vec![
+            "sweep".into(),
+            "--param".into(),
+            "k_s_r".into(),
+            "--values".into(),
+            "1200,1350,1470,1600,1800".into(),
+            "--duration".into(),
+            "4".into(),
+            "--out".into(),
+            out("sweep"),
+        ],
+    ];
+    for args in runs {
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let o = halfcar(&args);
+        assert!(
+            o.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
+}
+
+/// docs/plots.md shows the gallery of docs/plots/, made by the commands of
+/// `make_gallery`; it must be what the code draws today (byte for byte:
+/// plotters' PNGs are deterministic). To regenerate after a change:
+/// `HALFCAR_WRITE_GALLERY=1 cargo test --release --test plots_cli gallery`.
+#[test]
+fn the_gallery_in_docs_is_current() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let docs = root.join("docs/plots");
+    let dir = temp_dir("gallery");
+    make_gallery(&dir);
+    let write = std::env::var_os("HALFCAR_WRITE_GALLERY").is_some();
+    if write {
+        let _ = std::fs::remove_dir_all(&docs);
+        std::fs::create_dir_all(&docs).unwrap();
+    }
+    let page = std::fs::read_to_string(root.join("docs/plots.md")).unwrap();
+    let mut stale = Vec::new();
+    for (name, folder, file) in GALLERY {
+        let made = std::fs::read(dir.join(folder).join(file)).unwrap();
+        let path = docs.join(name);
+        if write {
+            std::fs::write(&path, &made).unwrap();
+        } else if std::fs::read(&path).ok() != Some(made) {
+            stale.push(name);
+        }
+        assert!(
+            page.contains(&format!("(plots/{name})")),
+            "docs/plots.md does not show {name}"
+        );
+    }
+    assert!(
+        stale.is_empty(),
+        "docs/plots/ is out of date for {stale:?}; regenerate with \
+         `HALFCAR_WRITE_GALLERY=1 cargo test --release --test plots_cli gallery`"
+    );
+    // Nothing else in the folder.
+    let mut files: Vec<String> = std::fs::read_dir(&docs)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    files.sort();
+    let mut want: Vec<String> = GALLERY.iter().map(|g| g.0.to_string()).collect();
+    want.sort();
+    assert_eq!(files, want, "docs/plots/ holds other files");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -33,13 +33,11 @@ fn figure_label(figure: &str) -> (String, String) {
         })
 }
 
-/// `(label, unit)` of a parameter: its one-line meaning and SI unit.
+/// `(label, unit)` of a parameter: its one-line meaning and SI unit (the
+/// name the user typed is in the file name and the CSV).
 fn param_label(param: &str) -> (String, String) {
     match Params::FIELDS.iter().find(|f| f.name == param) {
-        Some(f) => (
-            format!("{} {}", f.doc.to_lowercase(), f.name),
-            f.unit.to_string(),
-        ),
+        Some(f) => (f.doc.to_lowercase(), f.unit.to_string()),
         None => (param.to_string(), String::new()),
     }
 }
@@ -63,10 +61,7 @@ fn picture(param: &str, figure: &str, points: &[(f64, f64)]) -> SweepPicture {
     let (pl, pu) = param_label(param);
     let x = padded_range(points.iter().map(|p| p.0), 0.05);
     let y = padded_range(points.iter().map(|p| p.1), 0.08);
-    let title = capitalised(&format!(
-        "{fl} against {}",
-        pl.rsplit_once(' ').map_or(pl.as_str(), |p| p.0)
-    ));
+    let title = capitalised(&format!("{fl} against {pl}"));
     let mut chart = Chart::new(
         title,
         Axis::linear(x, with_unit(&pl, &pu)),
@@ -109,7 +104,8 @@ mod tests {
         let pts: Vec<(f64, f64)> = (0..5)
             .map(|i| (1000.0 + 250.0 * i as f64, 2.8222 + 0.0004 * i as f64))
             .collect();
-        let (_, layout) = render_rgb(&picture("k_s_r", "time_to_80kmh_s", &pts));
+        let (img, layout) = render_rgb(&picture("k_s_r", "time_to_80kmh_s", &pts));
+        crate::plots::tests::check_readable("sweep", &img, &layout);
         let texts: Vec<&str> = layout.texts.iter().map(|t| t.text.as_str()).collect();
         assert!(
             texts.contains(&"Time to 80 km/h against rear suspension stiffness about the hinge"),
