@@ -907,6 +907,9 @@ impl<DB: DrawingBackend> Canvas<'_, DB> {
             }
             None => 3 * PAD,
         };
+        // Room for half the widest x tick label beyond the right end.
+        let x_guess = ((inner.width() - left - right) / 90).clamp(3, 12) as usize;
+        let right = right.max(tick_width(self, &axis_ticks(&chart.x, xr, x_guess).0)? / 2 + PAD);
         let top = label_h + PAD;
         let bottom = tick_h + label_h + 3 * PAD;
         let mut area = Rect::new(

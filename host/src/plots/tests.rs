@@ -145,7 +145,15 @@ pub(crate) fn check_readable(name: &str, img: &RgbImage, layout: &Layout) {
         outside.is_empty(),
         "{name}: data pixels outside every plot area, e.g. {outside:?}"
     );
+    let image = Rect::new(0, 0, img.width() as i32, img.height() as i32);
     for (i, a) in layout.texts.iter().enumerate() {
+        let r = a.rect;
+        assert!(
+            image.contains((r.x0 as f64, r.y0 as f64))
+                && image.contains((r.x1 as f64, r.y1 as f64)),
+            "{name}: `{}` {r:?} runs off the picture",
+            a.text
+        );
         for b in &layout.texts[i + 1..] {
             assert!(
                 !a.rect.overlaps(&b.rect),
@@ -561,6 +569,7 @@ fn car_is_drawn_to_scale_with_whole_circles_and_moves_with_q() {
     let mut q2 = q;
     q2[THETA_F] += 0.15;
     q2[BETA_F] -= 0.2;
+    q2[X_F] += 1937.0; // long tick labels at the ends of the x axis
     let (img2, _) = picture_of(
         "pitched car",
         &pose_picture(&m, &q2, &|_| 0.0, "test").unwrap(),
@@ -703,4 +712,37 @@ fn bode_plot_labels_every_decade_and_checks_its_input() {
         &path
     )
     .is_err());
+}
+
+/// One chart filling a 900 × 500 picture.
+struct OneChart(style::Chart);
+
+impl Draw for OneChart {
+    fn size(&self) -> (u32, u32) {
+        (900, 500)
+    }
+    fn draw<DB: plotters::prelude::DrawingBackend>(
+        &self,
+        canvas: &mut style::Canvas<'_, DB>,
+    ) -> style::DrawResult<DB> {
+        canvas.chart(Rect::new(0, 0, 900, 500), &self.0)
+    }
+}
+
+#[test]
+fn tick_labels_at_the_ends_of_an_axis_stay_inside_the_picture() {
+    use style::{Axis, Chart, Series, Shape};
+    // Ticks fall on both ends of both axes, with long labels.
+    let mut chart = Chart::new(
+        "ends",
+        Axis::linear((1.0e6, 2.0e6), "x [m]"),
+        Axis::linear((-20000.0, 20000.0), "y [N]"),
+    );
+    let line = vec![(1.0e6, -20000.0), (2.0e6, 20000.0)];
+    chart
+        .shapes
+        .push(Shape::Line(Series::data(line, colour(0))));
+    let (_, layout) = picture_of("ends", &OneChart(chart));
+    let x_ticks = &layout.plots[0].ticks[0];
+    assert_eq!(x_ticks.last().unwrap().1, "2000000", "{x_ticks:?}");
 }
