@@ -501,9 +501,10 @@ pub(crate) fn envelope(points: &[(f64, f64)]) -> Vec<(f64, f64)> {
     let mut out = Vec::with_capacity(4 * (hi - lo) as usize + 8);
     let mut start = 0;
     while start < points.len() {
-        let column = points[start].0.floor();
+        // Columns as drawn: a point lands on the pixel its x rounds to.
+        let column = points[start].0.round();
         let mut end = start + 1;
-        while end < points.len() && points[end].0.floor() == column {
+        while end < points.len() && points[end].0.round() == column {
             end += 1;
         }
         let run = &points[start..end];
@@ -1342,12 +1343,12 @@ mod tests {
         for col in 0..1000 {
             let full: Vec<f64> = pts
                 .iter()
-                .filter(|p| p.0.floor() == col as f64)
+                .filter(|p| p.0.round() == col as f64)
                 .map(|p| p.1)
                 .collect();
             let thin: Vec<f64> = e
                 .iter()
-                .filter(|p| p.0.floor() == col as f64)
+                .filter(|p| p.0.round() == col as f64)
                 .map(|p| p.1)
                 .collect();
             let mx = |v: &[f64]| v.iter().copied().fold(f64::MIN, f64::max);

@@ -746,3 +746,64 @@ fn tick_labels_at_the_ends_of_an_axis_stay_inside_the_picture() {
     let x_ticks = &layout.plots[0].ticks[0];
     assert_eq!(x_ticks.last().unwrap().1, "2000000", "{x_ticks:?}");
 }
+
+#[test]
+fn a_thinned_line_covers_the_columns_the_full_line_covers() {
+    use style::{Axis, Chart, Series, Shape};
+    // 50 000 points of a rough signal over some 800 pixel columns.
+    let n = 50_000;
+    let pts: Vec<(f64, f64)> = (0..n)
+        .map(|i| {
+            let t = i as f64 * 1e-4;
+            (
+                t,
+                (37.0 * t).sin() + 0.4 * (911.0 * t).sin() + 0.2 * (5003.0 * t).cos(),
+            )
+        })
+        .collect();
+    let chart = |shapes: Vec<Shape>| {
+        let mut c = Chart::new(
+            "thin",
+            Axis::linear((0.0, 5.0), "t [s]"),
+            Axis::linear((-2.0, 2.0), "y [1]"),
+        );
+        c.shapes = shapes;
+        OneChart(c)
+    };
+    let thinned = chart(vec![Shape::Line(Series::data(pts.clone(), colour(0)))]);
+    // The full line: chunks of 7 points, too short to be thinned.
+    let full = chart(
+        pts.windows(7)
+            .step_by(6)
+            .map(|w| Shape::Line(Series::data(w.to_vec(), colour(0))))
+            .collect(),
+    );
+    let (a, layout) = picture_of("thinned", &thinned);
+    let (b, _) = picture_of("full", &full);
+    let area = layout.plots[0].area;
+    let c = colour(0);
+    let extent = |img: &RgbImage, x: i32| {
+        let ys: Vec<i32> = (area.y0..area.y1)
+            .filter(|&y| img.get_pixel(x as u32, y as u32).0 == [c.0, c.1, c.2])
+            .collect();
+        (ys.first().copied(), ys.last().copied(), ys.len())
+    };
+    for x in area.x0 + 2..area.x1 - 2 {
+        let (ta, tb) = (extent(&a, x), extent(&b, x));
+        let near = |p: Option<i32>, q: Option<i32>| match (p, q) {
+            (Some(p), Some(q)) => (p - q).abs() <= 2,
+            (p, q) => p == q,
+        };
+        assert!(
+            near(ta.0, tb.0) && near(ta.1, tb.1),
+            "column {x}: thinned {ta:?}, full {tb:?}"
+        );
+        // Not hollow: the thinned column is filled like the full one.
+        assert!(
+            ta.2 + 3 >= tb.2 * 9 / 10,
+            "column {x}: {} pixels thinned, {} full",
+            ta.2,
+            tb.2
+        );
+    }
+}
