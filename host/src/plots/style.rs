@@ -974,14 +974,14 @@ impl<DB: DrawingBackend> Canvas<'_, DB> {
             if legend_at.is_some() {
                 break;
             }
-            // Every corner holds data: the legend goes above the plot.
+            // Every corner holds data: the legend goes above the axis titles.
             legend_above = true;
             area.y0 += lh + PAD;
             legend_at = Some(Rect::new(
                 area.x1 - lw,
-                area.y0 - lh - PAD / 2,
+                area.y0 - top - lh,
                 area.x1,
-                area.y0 - PAD / 2,
+                area.y0 - top,
             ));
             xr = chart.x.mapped();
             yr = chart.y.mapped();

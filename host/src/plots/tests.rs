@@ -360,6 +360,20 @@ fn speed_legend_shows_the_dashed_line_dashed() {
         .collect();
     let runs = row.windows(2).filter(|w| w[0] && !w[1]).count();
     assert!(runs >= 2, "the 80 km/h sample is not dashed: {row:?}");
+    // Axis titles are horizontal text above their own axis: the m/s title
+    // ends at the right axis, the km/h one starts at the left axis.
+    let area = layout.plots[0].area;
+    let find = |t: &str| layout.texts.iter().find(|b| b.text == t).unwrap().rect;
+    let (right, left) = (find("forward speed [m/s]"), find("forward speed [km/h]"));
+    assert!(
+        right.x1 == area.x1 && right.y1 <= area.y0,
+        "{right:?} {area:?}"
+    );
+    assert!(
+        left.x0 == area.x0 && left.y1 <= area.y0,
+        "{left:?} {area:?}"
+    );
+    assert!(right.width() > right.height(), "not horizontal: {right:?}");
 }
 
 #[test]
@@ -806,4 +820,33 @@ fn a_thinned_line_covers_the_columns_the_full_line_covers() {
             tb.2
         );
     }
+}
+
+#[test]
+fn a_legend_with_no_free_corner_goes_above_the_plot() {
+    use style::{Axis, Chart, LegendEntry, Series, Shape};
+    // Two lines sweeping the whole plot area: no corner is free.
+    let mut chart = Chart::new(
+        "full",
+        Axis::linear((0.0, 1.0), "t [s]"),
+        Axis::linear((-1.0, 1.0), "y [m]"),
+    );
+    for (i, f) in [(0, 97.0), (1, 131.0)] {
+        let pts: Vec<(f64, f64)> = (0..=4000)
+            .map(|k| k as f64 / 4000.0)
+            .map(|t| (t, (f * t).sin()))
+            .collect();
+        let s = Series::data(pts, colour(i));
+        chart.legend.push(LegendEntry::of(format!("line {i}"), &s));
+        chart.shapes.push(Shape::Line(s));
+    }
+    chart.y2 = Some((1e3, "y [mm]".into()));
+    let (_, layout) = picture_of("full", &OneChart(chart));
+    let p = &layout.plots[0];
+    let legend = p.legend.unwrap();
+    assert!(
+        legend.y1 <= p.area.y0,
+        "legend {legend:?} inside the plot area {:?}",
+        p.area
+    );
 }
