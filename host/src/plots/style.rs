@@ -7,8 +7,8 @@
 //! Rules the charts follow:
 //! - axis titles are horizontal, above their axis (no rotated text);
 //! - nothing is drawn outside the plot area: lines are clipped to it;
-//! - a legend goes into a corner of the plot area that holds no data, or
-//!   above the plot area when every corner holds some;
+//! - a legend goes into a corner (or the middle of an edge) of the plot
+//!   area that holds no data, or above the plot area when none is free;
 //! - lines longer than the plot is wide are thinned to the first, last,
 //!   lowest and highest point of each pixel column (the envelope), so a
 //!   thinned line draws the same pixels as the full one.
@@ -952,18 +952,22 @@ impl<DB: DrawingBackend> Canvas<'_, DB> {
             let (obstacles, labels) = self.shape_pixels(chart, &map)?;
             let (lw, lh) = legend_size;
             let inset = area.grow(-PAD);
+            // Corners first, then the middles of the edges.
+            let (cx, cy) = (
+                (inset.x0 + inset.x1 - lw) / 2,
+                (inset.y0 + inset.y1 - lh) / 2,
+            );
             let candidates = [
-                Rect::new(inset.x1 - lw, inset.y0, inset.x1, inset.y0 + lh),
-                Rect::new(inset.x0, inset.y0, inset.x0 + lw, inset.y0 + lh),
-                Rect::new(inset.x1 - lw, inset.y1 - lh, inset.x1, inset.y1),
-                Rect::new(inset.x0, inset.y1 - lh, inset.x0 + lw, inset.y1),
-                Rect::new(
-                    (inset.x0 + inset.x1 - lw) / 2,
-                    inset.y0,
-                    (inset.x0 + inset.x1 + lw) / 2,
-                    inset.y0 + lh,
-                ),
-            ];
+                (inset.x1 - lw, inset.y0),
+                (inset.x0, inset.y0),
+                (inset.x1 - lw, inset.y1 - lh),
+                (inset.x0, inset.y1 - lh),
+                (cx, inset.y0),
+                (cx, inset.y1 - lh),
+                (inset.x1 - lw, cy),
+                (inset.x0, cy),
+            ]
+            .map(|(x, y)| Rect::new(x, y, x + lw, y + lh));
             legend_at = candidates.into_iter().find(|c| {
                 let g = c.grow(3);
                 c.width() <= inset.width()
