@@ -255,8 +255,9 @@ pub(crate) enum Shape {
         radius: u32,
         colour: RGBAColor,
     },
-    /// Text at a data point on a white background, `anchor` its corner
-    /// there; shifted left of the point when it would leave the plot.
+    /// Text on a white background, its top-left corner `offset` px from a
+    /// data point; mirrored to the left of the point when it would leave
+    /// the plot, and kept inside it vertically.
     Label {
         at: (f64, f64),
         text: String,
@@ -990,7 +991,7 @@ impl<DB: DrawingBackend> Canvas<'_, DB> {
             xr = chart.x.mapped();
             yr = chart.y.mapped();
         }
-        self.axes(chart, &map, y_max, label_h)?;
+        self.axes(chart, &map, y_max)?;
         let mut record = PlotLayout {
             area,
             log: (chart.x.log, chart.y.log),
@@ -1173,7 +1174,7 @@ impl<DB: DrawingBackend> Canvas<'_, DB> {
     }
 
     /// Grid, frame, ticks with labels and the axis titles.
-    fn axes(&mut self, chart: &Chart, map: &Map, y_max: usize, label_h: i32) -> DrawResult<DB> {
+    fn axes(&mut self, chart: &Chart, map: &Map, y_max: usize) -> DrawResult<DB> {
         let a = map.area;
         let fonts = self.fonts;
         let x_max = (a.width() / 90).clamp(3, 12) as usize;
@@ -1267,7 +1268,6 @@ impl<DB: DrawingBackend> Canvas<'_, DB> {
             ((a.x0 + a.x1) / 2, a.y1 + TICK_LEN + tick_h + PAD),
             (HPos::Center, VPos::Top),
         )?;
-        let _ = label_h;
         Ok(())
     }
 }
