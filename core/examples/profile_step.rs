@@ -1,23 +1,58 @@
-//! 10 000 RK4 steps of the standing start, for `valgrind --tool=callgrind`.
-use halfcar_core::{equilibrium, Input, Model, Params, Plant, Simulator, StepConfig};
+//! Work for `valgrind --tool=callgrind`: `profile_step [MODE] [N]` runs N
+//! (default 10 000) of one operation from the standing start's equilibrium.
+//!
+//! MODE is `step` (RK4 steps at 1 ms, the default), `evaluate` (one full
+//! model evaluation) or `reference` (the same through the per-element
+//! reference path). Instructions per operation: run with N and with 0 and
+//! divide the difference of the totals by N (see docs/performance.md).
+use halfcar_core::{
+    equilibrium, ContactLaw, Input, Model, Params, Plant, Simulator, State, StepConfig,
+};
+use std::hint::black_box;
+
 fn main() {
+    let mut args = std::env::args().skip(1);
+    let mode = args.next().unwrap_or_else(|| "step".into());
+    let n: u32 = args.next().and_then(|a| a.parse().ok()).unwrap_or(10_000);
     let model = Model::new(Params::default()).unwrap();
     let eq = model
         .equilibrium(&equilibrium::initial_position(), &Default::default())
         .unwrap();
-    let mut sim = Simulator::new(
-        model,
-        StepConfig::default(),
-        eq.state,
-        Input::rear_torque(300.0),
-    )
-    .unwrap();
-    let n: u32 = std::env::args()
-        .nth(1)
-        .and_then(|a| a.parse().ok())
-        .unwrap_or(10_000);
-    for _ in 0..n {
-        sim.step(&Input::rear_torque(300.0)).unwrap();
+    let input = Input::rear_torque(300.0);
+    let mut sim = Simulator::new(model, StepConfig::default(), eq.state, input).unwrap();
+    // A moving state with the rear tire sliding (as in the benchmarks).
+    for _ in 0..200 {
+        sim.step(&input).unwrap();
     }
-    println!("{}", sim.outputs().speed);
+    let state: State = *sim.state();
+    match mode.as_str() {
+        "step" => {
+            for _ in 0..n {
+                sim.step(black_box(&input)).unwrap();
+            }
+            println!("{}", sim.outputs().speed);
+        }
+        "evaluate" => {
+            let mut acc = 0.0;
+            for _ in 0..n {
+                let e =
+                    model.evaluate(black_box(&state), black_box(&input), ContactLaw::Unilateral);
+                acc += e.unwrap().qdd[1];
+            }
+            println!("{acc}");
+        }
+        "reference" => {
+            let mut acc = 0.0;
+            for _ in 0..n {
+                let e = model.evaluate_reference(
+                    black_box(&state),
+                    black_box(&input),
+                    ContactLaw::Unilateral,
+                );
+                acc += e.unwrap().qdd[1];
+            }
+            println!("{acc}");
+        }
+        other => panic!("unknown mode {other} (step, evaluate, reference)"),
+    }
 }

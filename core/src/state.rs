@@ -30,7 +30,19 @@ impl State {
     }
 
     /// Index of the first non-finite entry in `(q, q̇, s)` order, if any.
+    #[inline]
     pub fn first_non_finite(&self) -> Option<usize> {
+        // One branch in the common case: the tests combine without short-circuit.
+        let mut finite = true;
+        for (a, b) in self.q.iter().zip(&self.qd) {
+            finite &= a.is_finite() & b.is_finite();
+        }
+        for v in &self.s {
+            finite &= v.is_finite();
+        }
+        if finite {
+            return None;
+        }
         self.q
             .iter()
             .chain(&self.qd)

@@ -1,5 +1,7 @@
 //! Static equilibrium: residual, physics of the solution, stability, and
 //! the behaviour from the source report's poor initial guesses.
+// Coordinate-indexed loops over several arrays read clearer than iterators here.
+#![allow(clippy::needless_range_loop)]
 
 mod common;
 use common::*;

@@ -152,7 +152,7 @@ fn output_matrices_match_finite_differences_of_the_nonlinear_outputs() {
             d_fd[(i, j)] = (yp[i] - ym[i]) / (2.0 * h);
         }
     }
-    for i in 0..NY {
+    for (i, channel) in CHANNELS.iter().enumerate().take(NY) {
         let scale = c_fd.row(i).amax().max(d_fd.row(i).amax());
         let err = (lin.c.row(i) - c_fd.row(i))
             .amax()
@@ -160,7 +160,7 @@ fn output_matrices_match_finite_differences_of_the_nonlinear_outputs() {
         assert!(
             err <= 1e-5 * scale,
             "{}: error {err:e} of {scale:e}",
-            CHANNELS[i].name
+            channel.name
         );
     }
 }

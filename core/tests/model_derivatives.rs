@@ -2,6 +2,8 @@
 //! the conservative forces are minus the gradient of the potential energy,
 //! the velocity terms are the Christoffel terms of `M(q)`, and `M(q)` is
 //! symmetric positive definite everywhere.
+// Coordinate-indexed loops over several arrays read clearer than iterators here.
+#![allow(clippy::needless_range_loop)]
 
 mod common;
 use common::*;

@@ -3,6 +3,9 @@
 //! `M` has a dense 5×5 block on `(theta_f, x_f, y_f, beta_R, beta_F)` and a
 //! constant diagonal on the six wheel/tire coordinates (`J_w, J_w, J_t, J_t,
 //! m_t, m_t`), so the solve is six divisions and one 5×5 Cholesky.
+//!
+//! `Model::forward` runs the stages once for every kind of evaluation; see
+//! the `model` module for its variants.
 
 use super::contact::{Contact, ContactLaw};
 use super::forces::{Context, ForceElement, Loads};
@@ -16,7 +19,7 @@ use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 /// Coordinates of the dense block, in block order.
 pub(crate) const DENSE: [usize; 5] = [THETA_F, X_F, Y_F, BETA_R, BETA_F];
 /// Position of an axle's link angle inside the dense block.
-const fn dense_link(axle: Axle) -> usize {
+pub(crate) const fn dense_link(axle: Axle) -> usize {
     match axle {
         Axle::Front => 4,
         Axle::Rear => 3,
@@ -266,16 +269,23 @@ impl Model {
         law: ContactLaw,
         out: &mut Evaluation,
     ) -> Result<(), DynamicsError> {
-        out.kin = Kinematics::new(self, &state.q, &state.qd);
-        out.contacts = self.contacts(&out.kin, state, input, law);
-        out.net_force = self.net_force(state, input, &out.kin, &out.contacts);
-        out.mass = MassMatrix::new(self, &out.kin);
-        out.qdd = out
-            .mass
-            .solve(&out.net_force)
-            .ok_or(DynamicsError::SingularMassMatrix)?;
-        out.sdot = [out.contacts[0].anchor_rate, out.contacts[1].anchor_rate];
-        check_finite(&out.qdd, &out.sdot)
+        self.forward(Path::Fused, state, input, law, out)
+    }
+
+    /// The same evaluation through the readable reference path: each force
+    /// element's physical loads projected by virtual work (as
+    /// [`Model::element_force`]), `M` assembled body by body and solved with
+    /// a Cholesky factorization. Agrees with [`Model::evaluate`] to rounding
+    /// (~1e-12 relative); for checks and inspection, not for stepping.
+    pub fn evaluate_reference(
+        &self,
+        state: &State,
+        input: &Input,
+        law: ContactLaw,
+    ) -> Result<Evaluation, DynamicsError> {
+        let mut eval = Evaluation::default();
+        self.forward(Path::Reference, state, input, law, &mut eval)?;
+        Ok(eval)
     }
 
     /// Only `(q̈, ṡ)`: the integrators' inner evaluation.
@@ -285,19 +295,62 @@ impl Model {
         state: &State,
         input: &Input,
     ) -> Result<([f64; NQ], [f64; NS]), DynamicsError> {
-        let kin = Kinematics::new(self, &state.q, &state.qd);
-        let contacts = self.contacts(&kin, state, input, ContactLaw::Unilateral);
-        let net_force = self.net_force(state, input, &kin, &contacts);
-        let qdd = MassMatrix::new(self, &kin)
-            .solve(&net_force)
-            .ok_or(DynamicsError::SingularMassMatrix)?;
-        let sdot = [contacts[0].anchor_rate, contacts[1].anchor_rate];
-        check_finite(&qdd, &sdot)?;
-        Ok((qdd, sdot))
+        let mut rates = Rates::default();
+        self.forward(
+            Path::Fused,
+            state,
+            input,
+            ContactLaw::Unilateral,
+            &mut rates,
+        )?;
+        Ok((rates.qdd, rates.sdot))
     }
 
+    /// The forward pipeline, the one sequence of stages behind every
+    /// evaluation (MuJoCo's `mj_forwardSkip`): kinematics → contacts →
+    /// generalized force and mass matrix (by `path`) → `q̈`, `ṡ` → finiteness.
+    /// `sink` decides what is kept: an [`Evaluation`] keeps every stage, the
+    /// integrators' [`Rates`] only `(q̈, ṡ)`, and the stages they skip are
+    /// neither stored nor (for `M`) converted.
     #[inline(always)]
-    fn net_force(
+    pub(crate) fn forward<S: Sink>(
+        &self,
+        path: Path,
+        state: &State,
+        input: &Input,
+        law: ContactLaw,
+        sink: &mut S,
+    ) -> Result<(), DynamicsError> {
+        let kin = Kinematics::new(self, &state.q, &state.qd);
+        let contacts = self.contacts(&kin, state, input, law);
+        let qdd = match path {
+            Path::Fused => {
+                let (net_force, block) =
+                    super::fused::force_and_mass(self, state, input, &kin, &contacts);
+                if S::KEEP_STAGES {
+                    let mass = block.mass_matrix(self.params());
+                    sink.stages(&kin, &contacts, &mass, &net_force);
+                }
+                block.solve(self, &net_force)
+            }
+            Path::Reference => {
+                let net_force = self.net_force_by_elements(state, input, &kin, &contacts);
+                let mass = MassMatrix::new(self, &kin);
+                if S::KEEP_STAGES {
+                    sink.stages(&kin, &contacts, &mass, &net_force);
+                }
+                mass.solve(&net_force)
+            }
+        }
+        .ok_or(DynamicsError::SingularMassMatrix)?;
+        let sdot = [contacts[0].anchor_rate, contacts[1].anchor_rate];
+        sink.rates(&qdd, &sdot);
+        check_finite(&qdd, &sdot)
+    }
+
+    /// `Q − b` as the sum of every element's projected loads.
+    #[inline(always)]
+    fn net_force_by_elements(
         &self,
         state: &State,
         input: &Input,
@@ -318,8 +371,93 @@ impl Model {
     }
 }
 
+/// How the force and mass stage of [`Model::forward`] is computed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Path {
+    /// Fused generalized forces, precomputed constants, structured `LDLᵀ`
+    /// (`fused`): the hot path.
+    Fused,
+    /// Per-element loads and the virtual-work projection (`forces`).
+    Reference,
+}
+
+/// What a pass of [`Model::forward`] keeps.
+pub(crate) trait Sink {
+    /// Whether kinematics, contacts, `M` and `Q − b` are kept.
+    const KEEP_STAGES: bool;
+    /// The stages before the accelerations (called only if `KEEP_STAGES`).
+    fn stages(
+        &mut self,
+        kin: &Kinematics,
+        contacts: &[Contact; 2],
+        mass: &MassMatrix,
+        net_force: &[f64; NQ],
+    );
+    /// `q̈` and `ṡ` (before the finiteness check).
+    fn rates(&mut self, qdd: &[f64; NQ], sdot: &[f64; NS]);
+}
+
+impl Sink for Evaluation {
+    const KEEP_STAGES: bool = true;
+    #[inline(always)]
+    fn stages(
+        &mut self,
+        kin: &Kinematics,
+        contacts: &[Contact; 2],
+        mass: &MassMatrix,
+        net_force: &[f64; NQ],
+    ) {
+        self.kin = *kin;
+        self.contacts = *contacts;
+        self.mass = *mass;
+        self.net_force = *net_force;
+    }
+    #[inline(always)]
+    fn rates(&mut self, qdd: &[f64; NQ], sdot: &[f64; NS]) {
+        self.qdd = *qdd;
+        self.sdot = *sdot;
+    }
+}
+
+/// Only the rates `(q̈, ṡ)`: what an integrator stage needs.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct Rates {
+    pub qdd: [f64; NQ],
+    pub sdot: [f64; NS],
+}
+
+impl Sink for Rates {
+    const KEEP_STAGES: bool = false;
+    #[inline(always)]
+    fn stages(&mut self, _: &Kinematics, _: &[Contact; 2], _: &MassMatrix, _: &[f64; NQ]) {}
+    #[inline(always)]
+    fn rates(&mut self, qdd: &[f64; NQ], sdot: &[f64; NS]) {
+        self.qdd = *qdd;
+        self.sdot = *sdot;
+    }
+}
+
+/// `Ok` if every entry is finite, else the index of the first one that is
+/// not. One branch in the common case (the tests are combined without
+/// short-circuit).
 #[inline(always)]
 fn check_finite(qdd: &[f64; NQ], sdot: &[f64; NS]) -> Result<(), DynamicsError> {
+    let mut finite = true;
+    for v in qdd {
+        finite &= v.is_finite();
+    }
+    for v in sdot {
+        finite &= v.is_finite();
+    }
+    if finite {
+        return Ok(());
+    }
+    first_non_finite(qdd, sdot)
+}
+
+#[cold]
+#[inline(never)]
+fn first_non_finite(qdd: &[f64; NQ], sdot: &[f64; NS]) -> Result<(), DynamicsError> {
     for (i, v) in qdd.iter().chain(sdot).enumerate() {
         if !v.is_finite() {
             return Err(DynamicsError::NonFinite(i));

@@ -5,11 +5,20 @@
 //! kinematics (`kinematics`), the tire contacts (`contact`), the applied
 //! loads of each force element (`forces`), then the mass matrix and the
 //! accelerations (`dynamics`). `energy` and `outputs` read the same stages.
+//! `Model::forward` is the one sequence of these stages; a caller chooses
+//! what it keeps (everything, or only `q̈` and `ṡ` inside an integrator) and
+//! how the force and mass stage is computed: the fused hot path (`fused`,
+//! what every evaluation uses) or the per-element reference (`forces`, for
+//! `element_force`, `evaluate_reference` and the checks between the two).
+//!
+//! Single precision later: the model code holds no scalar literals beyond
+//! `0`, `0.5` and the like; the constants come from `Params` through `Model::new`.
 
 mod contact;
 mod dynamics;
 mod energy;
 mod forces;
+mod fused;
 mod kinematics;
 
 pub use contact::{Contact, ContactLaw, ContactRegime};
@@ -38,6 +47,8 @@ pub(crate) struct AxleConstants {
 pub struct Model {
     params: Params,
     axles: [AxleConstants; 2],
+    /// Constants of the fused hot path.
+    pub(crate) fused: fused::FusedConstants,
 }
 
 impl Model {
@@ -53,6 +64,7 @@ impl Model {
         };
         Ok(Model {
             params,
+            fused: fused::FusedConstants::new(&params),
             axles: [
                 axle(
                     [params.h_f_x, params.h_f_y],
