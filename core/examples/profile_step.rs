@@ -5,6 +5,7 @@
 //! model evaluation) or `reference` (the same through the per-element
 //! reference path). Instructions per operation: run with N and with 0 and
 //! divide the difference of the totals by N (see docs/performance.md).
+//! It also prints the wall time per operation on stderr.
 use halfcar_core::{
     equilibrium, ContactLaw, Input, Model, Params, Plant, Simulator, State, StepConfig,
 };
@@ -25,6 +26,7 @@ fn main() {
         sim.step(&input).unwrap();
     }
     let state: State = *sim.state();
+    let start = std::time::Instant::now();
     match mode.as_str() {
         "step" => {
             for _ in 0..n {
@@ -55,4 +57,7 @@ fn main() {
         }
         other => panic!("unknown mode {other} (step, evaluate, reference)"),
     }
+    // Wall time per operation, for quick side-by-side runs (not for callgrind).
+    let ns = start.elapsed().as_nanos() as f64 / f64::from(n.max(1));
+    eprintln!("{mode}: {ns:.1} ns per operation");
 }

@@ -374,7 +374,7 @@ impl Model {
 /// How the force and mass stage of [`Model::forward`] is computed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) enum Path {
-    /// Fused generalized forces, precomputed constants, structured `LDLᵀ`
+    /// Fused generalized forces, precomputed constants, structured solve
     /// (`fused`): the hot path.
     Fused,
     /// Per-element loads and the virtual-work projection (`forces`).

@@ -106,8 +106,9 @@ pub(crate) struct MassBlock {
 
 impl MassBlock {
     /// Solve `M x = rhs`: eliminate the two links (Schur complement),
-    /// `LDLᵀ` of the remaining 3×3, back-substitute; the constant diagonal
-    /// by its reciprocals. `None` unless `M` is positive definite.
+    /// invert the remaining 3×3 by its adjugate, back-substitute; the
+    /// constant diagonal by its reciprocals. `None` unless `M` is positive
+    /// definite.
     #[inline(always)]
     pub fn solve(&self, model: &Model, rhs: &[f64; NQ]) -> Option<[f64; NQ]> {
         let c = &model.fused;
@@ -130,27 +131,25 @@ impl MassBlock {
             y[1] -= wb[1] * r_link[k];
             y[2] -= wb[2] * r_link[k];
         }
-        // S = L diag(D) Lᵀ.
-        let d0 = s[0];
-        let inv0 = 1.0 / d0;
-        let l10 = s[1] * inv0;
-        let l20 = s[2] * inv0;
-        let d1 = s[3] - l10 * s[1];
-        let inv1 = 1.0 / d1;
-        let l21 = (s[4] - l20 * s[1]) * inv1;
-        let d2 = s[5] - l20 * s[2] - l21 * l21 * d1;
-        // Positive definite iff every pivot is > 0 (NaN fails too); one
-        // branch, after the arithmetic, which cannot trap on bad pivots.
-        let pivots_positive = d[0] > 0.0 && d[1] > 0.0 && d0 > 0.0 && d1 > 0.0 && d2 > 0.0;
-        if !pivots_positive {
+        // S⁻¹ = adj(S) / det(S): one division on the critical path of an
+        // integrator stage, where an LDLᵀ would chain three.
+        let c00 = s[3] * s[5] - s[4] * s[4];
+        let c01 = s[2] * s[4] - s[1] * s[5];
+        let c02 = s[1] * s[4] - s[2] * s[3];
+        let c11 = s[0] * s[5] - s[2] * s[2];
+        let c12 = s[1] * s[2] - s[0] * s[4];
+        let c22 = s[0] * s[3] - s[1] * s[1];
+        let det = s[0] * c00 + s[1] * c01 + s[2] * c02;
+        // Positive definite iff the leading minors s00, c22, det are > 0
+        // (Sylvester; NaN fails too), and so are the link diagonals.
+        let positive = d[0] > 0.0 && d[1] > 0.0 && s[0] > 0.0 && c22 > 0.0 && det > 0.0;
+        if !positive {
             return None;
         }
-        let inv2 = 1.0 / d2;
-        let z1 = y[1] - l10 * y[0];
-        let z2 = y[2] - l20 * y[0] - l21 * z1;
-        let x2 = z2 * inv2;
-        let x1 = z1 * inv1 - l21 * x2;
-        let x0 = y[0] * inv0 - l10 * x1 - l20 * x2;
+        let inv_det = 1.0 / det;
+        let x0 = (c00 * y[0] + c01 * y[1] + c02 * y[2]) * inv_det;
+        let x1 = (c01 * y[0] + c11 * y[1] + c12 * y[2]) * inv_det;
+        let x2 = (c02 * y[0] + c12 * y[1] + c22 * y[2]) * inv_det;
         let mut x = [0.0; NQ];
         x[THETA_F] = x0;
         x[X_F] = x1;
