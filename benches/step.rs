@@ -2,9 +2,12 @@
 //! at dt = 1 ms, and the whole 60 s standing start. Figures, not pass/fail.
 //!
 //! `cargo bench --bench step`. Besides criterion's report, prints a summary
-//! with the median ns per step and the real-time factor. The car and run
-//! come from `HALFCAR_PARAMS=FILE` and `HALFCAR_SCENARIO=FILE` when set
-//! (criterion owns the command line), else the built-in standing start.
+//! with the median ns per step and the real-time factor, and ratios measured
+//! side by side in this run (rounds interleaved, so that load from other
+//! processes hits both sides alike): RK4 step / evaluation, reference /
+//! fused evaluation. The car and run come from `HALFCAR_PARAMS=FILE` and
+//! `HALFCAR_SCENARIO=FILE` when set (criterion owns the command line), else
+//! the built-in standing start.
 
 use criterion::{criterion_group, Criterion, Throughput};
 use halfcar_core::{ContactLaw, Integrator, Model, Plant, Simulator, State, StepConfig};
@@ -49,6 +52,22 @@ fn benches(c: &mut Criterion) {
     g.bench_function("evaluate", |b| {
         b.iter(|| model.evaluate(black_box(&state), black_box(&input), ContactLaw::Unilateral))
     });
+    let mut eval = halfcar_core::Evaluation::default();
+    g.bench_function("evaluate_into", |b| {
+        b.iter(|| {
+            model.evaluate_into(
+                black_box(&state),
+                black_box(&input),
+                ContactLaw::Unilateral,
+                &mut eval,
+            )
+        })
+    });
+    g.bench_function("evaluate_reference", |b| {
+        b.iter(|| {
+            model.evaluate_reference(black_box(&state), black_box(&input), ContactLaw::Unilateral)
+        })
+    });
     for integrator in Integrator::ALL {
         let (mut sim, _) = moving(integrator);
         let input = *sim.input();
@@ -79,21 +98,26 @@ fn benches(c: &mut Criterion) {
     g.finish();
 }
 
-/// Median over `rounds` of the mean ns per step over `steps` steps.
-fn median_ns_per_step(integrator: Integrator, steps: u32, rounds: usize) -> f64 {
-    let (mut sim, _) = moving(integrator);
-    let input = *sim.input();
-    let mut samples: Vec<f64> = (0..rounds)
-        .map(|_| {
+/// Median over `rounds` of the mean ns per call of each of `work` over
+/// `calls` calls; the rounds of the different functions are interleaved.
+fn interleaved_medians(work: &mut [&mut dyn FnMut()], calls: u32, rounds: usize) -> Vec<f64> {
+    let mut samples = vec![Vec::with_capacity(rounds); work.len()];
+    for _ in 0..rounds {
+        for (f, s) in work.iter_mut().zip(&mut samples) {
             let t = Instant::now();
-            for _ in 0..steps {
-                let _ = black_box(sim.step(black_box(&input)));
+            for _ in 0..calls {
+                f();
             }
-            t.elapsed().as_nanos() as f64 / steps as f64
+            s.push(t.elapsed().as_nanos() as f64 / calls as f64);
+        }
+    }
+    samples
+        .into_iter()
+        .map(|mut s| {
+            s.sort_by(f64::total_cmp);
+            s[rounds / 2]
         })
-        .collect();
-    samples.sort_by(f64::total_cmp);
-    samples[rounds / 2]
+        .collect()
 }
 
 fn summary() {
@@ -109,7 +133,15 @@ fn summary() {
         } else {
             5000
         };
-        let ns = median_ns_per_step(integrator, steps, 31);
+        let (mut sim, _) = moving(integrator);
+        let input = *sim.input();
+        let ns = interleaved_medians(
+            &mut [&mut || {
+                let _ = black_box(sim.step(black_box(&input)));
+            }],
+            steps,
+            31,
+        )[0];
         println!(
             "{:<26} {:>12.1} {:>16.0}",
             integrator.name(),
@@ -117,6 +149,62 @@ fn summary() {
             dt * 1e9 / ns
         );
     }
+    ratios();
+}
+
+/// Ratios of costs measured side by side in this run.
+fn ratios() {
+    let (sim, _) = moving(Integrator::Rk4);
+    let model = *sim.model();
+    let state = *sim.state();
+    let input = *sim.input();
+    let (mut rk4, _) = moving(Integrator::Rk4);
+    let mut eval = halfcar_core::Evaluation::default();
+    let law = ContactLaw::Unilateral;
+    let ns = interleaved_medians(
+        &mut [
+            &mut || {
+                let _ = black_box(rk4.step(black_box(&input)));
+            },
+            &mut || {
+                let _ = black_box(model.evaluate_into(
+                    black_box(&state),
+                    black_box(&input),
+                    law,
+                    &mut eval,
+                ));
+            },
+            &mut || {
+                black_box(model.evaluate(black_box(&state), black_box(&input), law)).ok();
+            },
+            &mut || {
+                black_box(model.evaluate_reference(black_box(&state), black_box(&input), law)).ok();
+            },
+        ],
+        5000,
+        31,
+    );
+    let [step, into, evaluate, reference] = [ns[0], ns[1], ns[2], ns[3]];
+    println!("\nside by side (median of 31 interleaved rounds of 5000 calls)");
+    println!("{:<40} {:>9.1} ns", "RK4 step", step);
+    println!(
+        "{:<40} {:>9.1} ns",
+        "evaluate_into (fused, reused buffer)", into
+    );
+    println!(
+        "{:<40} {:>9.1} ns",
+        "evaluate (fused, returned by value)", evaluate
+    );
+    println!(
+        "{:<40} {:>9.1} ns",
+        "evaluate_reference (per element)", reference
+    );
+    println!("{:<40} {:>9.2}", "RK4 step / evaluate_into", step / into);
+    println!(
+        "{:<40} {:>9.2}",
+        "reference / fused evaluate",
+        reference / evaluate
+    );
 }
 
 criterion_group!(group, benches);
