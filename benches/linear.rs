@@ -1,11 +1,13 @@
 //! Timing of the linear model: one `LinearPlant` step (goal < 100 ns
-//! median), linearization, ZOH discretization, a full modal analysis and one
-//! FRF point. Run: `cargo bench --bench linear` (`HALFCAR_PARAMS=FILE`
-//! selects another car, as for the other benchmarks).
+//! median) with the kernel chosen by CPU features and with the portable one,
+//! linearization, ZOH discretization, a full modal analysis and one FRF
+//! point; then the dispatched / portable step ratio measured side by side
+//! (interleaved rounds in this run). Run: `cargo bench --bench linear`
+//! (`HALFCAR_PARAMS=FILE` selects another car, as for the other benchmarks).
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use halfcar_core::frf::{self, Excitation};
-use halfcar_core::linear::zero_order_hold;
+use halfcar_core::linear::{zero_order_hold, Isa};
 use halfcar_core::{equilibrium, modal, Input, LinearPlant, Plant, StepConfig};
 use std::hint::black_box;
 
@@ -28,6 +30,12 @@ fn benches(c: &mut Criterion) {
     c.bench_function("linear/step (22 states, 6 inputs)", |b| {
         b.iter(|| plant.step(black_box(&input)).unwrap())
     });
+    let mut portable = plant.clone();
+    portable.set_kernel(Isa::Portable);
+    c.bench_function("linear/step, portable kernel", |b| {
+        b.iter(|| portable.step(black_box(&input)).unwrap())
+    });
+    side_by_side(&mut plant, &mut portable, &input);
     c.bench_function("linear/step + read outputs and energy", |b| {
         b.iter(|| {
             plant.step(black_box(&input)).unwrap();
@@ -52,6 +60,32 @@ fn benches(c: &mut Criterion) {
     c.bench_function("linear/frf one frequency (all channels)", |b| {
         b.iter(|| black_box(frf::response(black_box(&lin), &Excitation::RoadBoth, 2.0).unwrap()))
     });
+}
+
+/// Median ns per step of each plant over 31 interleaved rounds of 20 000 steps.
+fn side_by_side(dispatched: &mut LinearPlant, portable: &mut LinearPlant, input: &Input) {
+    let mut samples = [Vec::new(), Vec::new()];
+    for _ in 0..31 {
+        for (plant, s) in [&mut *dispatched, &mut *portable]
+            .into_iter()
+            .zip(&mut samples)
+        {
+            let t = std::time::Instant::now();
+            for _ in 0..20_000 {
+                plant.step(black_box(input)).unwrap();
+            }
+            s.push(t.elapsed().as_nanos() as f64 / 20_000.0);
+        }
+    }
+    let [d, p] = samples.map(|mut s| {
+        s.sort_by(f64::total_cmp);
+        s[15]
+    });
+    println!(
+        "\nlinear step side by side (median of 31 interleaved rounds): {} kernel {d:.1} ns, portable {p:.1} ns, ratio {:.2}\n",
+        dispatched.kernel().name(),
+        d / p
+    );
 }
 
 criterion_group!(linear, benches);

@@ -2,12 +2,14 @@
 //! (default 10 000) of one operation from the standing start's equilibrium.
 //!
 //! MODE is `step` (RK4 steps at 1 ms, the default), `evaluate` (one full
-//! model evaluation) or `reference` (the same through the per-element
-//! reference path). Instructions per operation: run with N and with 0 and
+//! model evaluation), `reference` (the same through the per-element
+//! reference path), `linear` (a `LinearPlant` step, kernel by CPU features)
+//! or `linear-portable` (the same with the portable kernel). Instructions per operation: run with N and with 0 and
 //! divide the difference of the totals by N (see docs/performance.md).
 //! It also prints the wall time per operation on stderr.
+use halfcar_core::linear::Isa;
 use halfcar_core::{
-    equilibrium, ContactLaw, Input, Model, Params, Plant, Simulator, State, StepConfig,
+    equilibrium, ContactLaw, Input, LinearPlant, Model, Params, Plant, Simulator, State, StepConfig,
 };
 use std::hint::black_box;
 
@@ -55,7 +57,21 @@ fn main() {
             }
             println!("{acc}");
         }
-        other => panic!("unknown mode {other} (step, evaluate, reference)"),
+        "linear" | "linear-portable" => {
+            let lin = model.linearize(&eq.state).unwrap();
+            let config = StepConfig::default();
+            let mut plant = LinearPlant::new(&lin, config, eq.state, Input::default()).unwrap();
+            if mode == "linear-portable" {
+                plant.set_kernel(Isa::Portable);
+            }
+            for _ in 0..n {
+                plant.step(black_box(&input)).unwrap();
+            }
+            println!("{}", plant.outputs().speed);
+        }
+        other => {
+            panic!("unknown mode {other} (step, evaluate, reference, linear, linear-portable)")
+        }
     }
     // Wall time per operation, for quick side-by-side runs (not for callgrind).
     let ns = start.elapsed().as_nanos() as f64 / f64::from(n.max(1));

@@ -32,15 +32,7 @@ impl State {
     /// Index of the first non-finite entry in `(q, q̇, s)` order, if any.
     #[inline]
     pub fn first_non_finite(&self) -> Option<usize> {
-        // One branch in the common case: the tests combine without short-circuit.
-        let mut finite = true;
-        for (a, b) in self.q.iter().zip(&self.qd) {
-            finite &= a.is_finite() & b.is_finite();
-        }
-        for v in &self.s {
-            finite &= v.is_finite();
-        }
-        if finite {
+        if all_finite(&self.q) & all_finite(&self.qd) & all_finite(&self.s) {
             return None;
         }
         self.q
@@ -49,6 +41,19 @@ impl State {
             .chain(&self.s)
             .position(|v| !v.is_finite())
     }
+}
+
+/// True if no entry is NaN or infinite. Branch-free over the entries (an
+/// integer test of the exponent bits, which vectorizes), for the hot paths'
+/// "is everything finite" check before looking for the culprit.
+#[inline(always)]
+pub(crate) fn all_finite(values: &[f64]) -> bool {
+    const EXPONENT: u64 = 0x7ff0_0000_0000_0000;
+    let mut special = false;
+    for v in values {
+        special |= v.to_bits() & EXPONENT == EXPONENT;
+    }
+    !special
 }
 
 /// Input `u` of MODEL.md: drive torques and the road under each tire.

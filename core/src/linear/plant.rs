@@ -17,6 +17,7 @@
 //! the total is `E0 + ½ δq̇ᵀ M δq̇ + ½ δqᵀ K δq`, conserved by the linear
 //! dynamics when damping and inputs are zero.
 
+use super::dispatch::{self, Isa};
 use super::expm::zero_order_hold;
 use super::linearize::{Linearization, OutputMap, NY};
 use super::NX;
@@ -41,10 +42,13 @@ const COLS: usize = NX + NU;
 
 /// `[A_d B_d]` with the acceleration rows folded in
 /// (`acc = A_acc (A_d x + B_d u) + B_acc u`), stored by column so that the
-/// product is 28 fixed-length multiply-adds that the compiler vectorizes.
+/// product is 28 fixed-length multiply-adds that the compiler vectorizes
+/// (with AVX where the CPU has it: `dispatch`).
 #[derive(Clone, Debug)]
 struct Kernel {
     cols: [[f64; ROWS]; COLS],
+    /// Implementation, chosen by CPU features (all give the same bits).
+    isa: Isa,
 }
 
 impl Kernel {
@@ -63,18 +67,16 @@ impl Kernel {
                 };
             }
         }
-        Kernel { cols }
+        Kernel {
+            cols,
+            isa: dispatch::detect(),
+        }
     }
 
+    /// `[A_d B_d; acc] (x, u)` with `x` the first `NX` entries of `z`.
     #[inline]
-    fn apply(&self, z: &[f64; COLS]) -> [f64; ROWS] {
-        let mut y = [0.0; ROWS];
-        for (col, &zj) in self.cols.iter().zip(z) {
-            for (yi, ci) in y.iter_mut().zip(col) {
-                *yi += ci * zj;
-            }
-        }
-        y
+    fn apply(&self, x: &[f64], u: &[f64; NU]) -> [f64; ROWS] {
+        dispatch::apply(self.isa, &self.cols, x, u)
     }
 }
 
@@ -194,6 +196,22 @@ impl LinearPlant {
         self.steps
     }
 
+    /// The step kernel in use: the fastest this CPU supports, chosen in `new`.
+    pub fn kernel(&self) -> Isa {
+        self.kernel.isa
+    }
+
+    /// Use the kernel `isa` if this CPU supports it (returns whether it
+    /// does; else nothing changes). Every kernel gives the same bits, so
+    /// this only matters to benchmarks and to the tests that prove it.
+    pub fn set_kernel(&mut self, isa: Isa) -> bool {
+        let ok = isa.is_supported();
+        if ok {
+            self.kernel.isa = isa;
+        }
+        ok
+    }
+
     /// Outputs of `z = (x, u)` with accelerations `acc`.
     #[inline]
     fn outputs_of(&self, z: &[f64; COLS], acc: [f64; 3], time: f64, step: u64) -> Outputs {
@@ -230,24 +248,22 @@ impl Plant for LinearPlant {
     fn step(&mut self, input: &Input) -> Result<(), StepError> {
         input.check(&self.config.limits).map_err(StepError::Input)?;
         let u = input.to_array();
-        let mut z = self.z;
-        z[NX..].copy_from_slice(&u);
-        let next = self.kernel.apply(&z);
-        if let Some(i) = next[..NX].iter().position(|v| !v.is_finite()) {
+        // (x, u): the state part of `z` and the new input, without copying `z`.
+        let next = self.kernel.apply(&self.z[..NX], &u);
+        if !crate::state::all_finite(&next[..NX]) {
+            let i = next[..NX].iter().position(|v| !v.is_finite()).unwrap_or(0);
             // index in (q, q̇, s) order
             return Err(StepError::NonFiniteState(i));
         }
-        z[..NX].copy_from_slice(&next[..NX]);
-        let acc = [next[NX], next[NX + 1], next[NX + 2]];
-        let steps = self.steps + 1;
+        self.z[..NX].copy_from_slice(&next[..NX]);
+        self.z[NX..].copy_from_slice(&u);
+        self.accel = [next[NX], next[NX + 1], next[NX + 2]];
         self.outputs = OnceCell::new();
         for i in 0..NQ {
-            self.state.q[i] = self.point.q[i] + z[i];
-            self.state.qd[i] = z[NQ + i];
+            self.state.q[i] = self.point.q[i] + next[i];
+            self.state.qd[i] = next[NQ + i];
         }
-        self.z = z;
-        self.accel = acc;
-        self.steps = steps;
+        self.steps += 1;
         Ok(())
     }
 

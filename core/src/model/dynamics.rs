@@ -442,14 +442,7 @@ impl Sink for Rates {
 /// short-circuit).
 #[inline(always)]
 fn check_finite(qdd: &[f64; NQ], sdot: &[f64; NS]) -> Result<(), DynamicsError> {
-    let mut finite = true;
-    for v in qdd {
-        finite &= v.is_finite();
-    }
-    for v in sdot {
-        finite &= v.is_finite();
-    }
-    if finite {
+    if crate::state::all_finite(qdd) & crate::state::all_finite(sdot) {
         return Ok(());
     }
     first_non_finite(qdd, sdot)
