@@ -3,11 +3,13 @@
 //! can compare them with its own run of the same code (`run.rs`).
 //!
 //! Output (one item a line): `steps N`, `z<i> <hex bits>` for the 24 state
-//! entries, `checksum <hex>`, `stack_equilibrium <bytes>`, `stack_run <bytes>`.
+//! entries, `checksum <hex>`, `stack_equilibrium <bytes>`, `stack_run <bytes>`,
+//! `systick_run <ticks>` (core-clock ticks of the standing start; see `clock`).
 //! It exits through semihosting: 0 on success, non-zero on any failure.
 #![no_std]
 #![no_main]
 
+mod clock;
 mod run;
 mod stack;
 
@@ -23,11 +25,17 @@ fn main() -> ! {
         Err(failure) => fail(failure),
     };
     let stack_equilibrium = stack::peak();
+    let Some(peripherals) = cortex_m::Peripherals::take() else {
+        fail(run::Failure::Start)
+    };
+    let clock = clock::Clock::start(peripherals.SYST);
     stack::paint();
+    let t0 = clock.ticks();
     let state = match run::standing_start(model, start, run::STEPS) {
         Ok(state) => state,
         Err(failure) => fail(failure),
     };
+    let ticks = clock.ticks() - t0;
     let stack_run = stack::peak();
 
     hprintln!("steps {}", run::STEPS);
@@ -37,6 +45,7 @@ fn main() -> ! {
     hprintln!("checksum {:016x}", run::checksum(&state));
     hprintln!("stack_equilibrium {}", stack_equilibrium);
     hprintln!("stack_run {}", stack_run);
+    hprintln!("systick_run {}", ticks);
     debug::exit(debug::EXIT_SUCCESS);
     loop {}
 }
