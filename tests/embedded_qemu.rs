@@ -2,7 +2,10 @@
 //! Cortex-M7 (f64 in hardware) must end the standing start in exactly the
 //! state that the host computes with the same code (`firmware/src/run.rs`)
 //! and the same maths (the core's `libm-force`), bit for bit. Also: the
-//! firmware's flash and peak stack stay within the budget of issue 5.
+//! firmware's flash and peak stack stay within the budget of issue 5 and
+//! match the tables in docs/embedded.md and the README (within 2%), and the
+//! instructions per RK4 step on each machine are counted (QEMU
+//! `-icount shift=0`) and printed.
 //!
 //! Each firmware is built once per test run (release, into
 //! firmware/target/<cpu>, cargo's cache makes a rebuild cheap).
@@ -118,6 +121,8 @@ fn build_and_run(cpu: Cpu) -> Report {
     let run = run_with_timeout(
         std::process::Command::new("qemu-system-arm")
             .args(["-machine", cpu.machine(), "-cpu", cpu.name()])
+            // One instruction per ns of virtual time: SysTick counts instructions.
+            .args(["-icount", "shift=0"])
             .args(["-semihosting-config", "enable=on,target=native"])
             .args([
                 "-nographic",
@@ -243,6 +248,115 @@ fn firmware_fits_64_kib_flash_and_16_kib_stack() {
             "{}: run stack {stack_run} B over 16 KiB",
             cpu.name()
         );
+    }
+}
+
+/// Instructions per SysTick tick under `-icount shift=0`: 1 ns per
+/// instruction, SysTick clocked by the mps2 boards' 25 MHz SYSCLK.
+const INSTRUCTIONS_PER_TICK: u64 = 40;
+
+/// Instructions per RK4 step of the standing start on `cpu` (QEMU's count).
+fn instructions_per_step(report: &Report) -> u64 {
+    report.number("systick_run") * INSTRUCTIONS_PER_TICK / u64::from(run::STEPS)
+}
+
+#[test]
+fn instructions_per_rk4_step_are_counted_on_both_machines() {
+    for cpu in [Cpu::CortexM4, Cpu::CortexM7] {
+        let Some(report) = firmware(cpu) else { return };
+        let per_step = instructions_per_step(report);
+        println!(
+            "{} ({}): {per_step} instructions per RK4 step (QEMU -icount, {} steps)",
+            cpu.name(),
+            cpu.machine(),
+            run::STEPS
+        );
+        // A model evaluation is hundreds of flops: thousands of instructions
+        // with an FPU, ten times more in software; a count outside that
+        // means the clock did not run or did not stop.
+        assert!(
+            (2_000..2_000_000).contains(&per_step),
+            "{}: implausible {per_step} instructions per step",
+            cpu.name()
+        );
+    }
+}
+
+/// The byte counts (`12 888 B`) of the table row in `file` whose first cell
+/// starts with `row`.
+fn documented_bytes(file: &str, row: &str) -> Vec<u64> {
+    let text = std::fs::read_to_string(root().join(file)).expect("read the documentation");
+    let line = text
+        .lines()
+        .find(|l| l.trim_start_matches('|').trim_start().starts_with(row))
+        .unwrap_or_else(|| panic!("{file}: no table row starting with `{row}`"));
+    line.split('|')
+        .filter_map(|cell| cell.trim().strip_suffix(" B"))
+        .map(|n| n.replace([' ', ','], "").parse().expect("byte count"))
+        .collect()
+}
+
+/// What the test measured for `cpu`: `.text`, `.rodata`, stack of the
+/// equilibrium and of the run [B].
+fn measured_bytes(cpu: Cpu) -> Option<[u64; 4]> {
+    let report = firmware(cpu)?;
+    let (text, rodata) = flash_sections(&report.elf);
+    Some([
+        text,
+        rodata,
+        report.number("stack_equilibrium"),
+        report.number("stack_run"),
+    ])
+}
+
+fn row_name(cpu: Cpu) -> &'static str {
+    match cpu {
+        Cpu::CortexM4 => "Cortex-M4F",
+        Cpu::CortexM7 => "Cortex-M7",
+    }
+}
+
+fn assert_within_2_percent(
+    file: &str,
+    cpu: Cpu,
+    what: &[&str],
+    documented: &[u64],
+    measured: &[u64],
+) {
+    assert_eq!(
+        documented.len(),
+        measured.len(),
+        "{file}: columns of the {} row",
+        row_name(cpu)
+    );
+    for ((name, d), m) in what.iter().zip(documented).zip(measured) {
+        let drift = (*d as f64 - *m as f64).abs() / *m as f64;
+        assert!(
+            drift <= 0.02,
+            "{file}, {} {name}: documented {d} B, measured {m} B ({:.1}% off): update the table",
+            row_name(cpu),
+            drift * 100.0
+        );
+    }
+}
+
+#[test]
+fn embedded_doc_flash_and_stack_table_matches_the_measurement() {
+    for cpu in [Cpu::CortexM4, Cpu::CortexM7] {
+        let Some(m) = measured_bytes(cpu) else { return };
+        let doc = documented_bytes("docs/embedded.md", row_name(cpu));
+        let what = [".text", ".rodata", "stack (equilibrium)", "stack (run)"];
+        assert_within_2_percent("docs/embedded.md", cpu, &what, &doc, &m);
+    }
+}
+
+#[test]
+fn readme_flash_and_stack_table_matches_the_measurement() {
+    for cpu in [Cpu::CortexM4, Cpu::CortexM7] {
+        let Some(m) = measured_bytes(cpu) else { return };
+        let doc = documented_bytes("README.md", row_name(cpu));
+        let what = [".text", ".rodata", "stack (run)"];
+        assert_within_2_percent("README.md", cpu, &what, &doc, &[m[0], m[1], m[3]]);
     }
 }
 
