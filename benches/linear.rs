@@ -62,27 +62,28 @@ fn benches(c: &mut Criterion) {
     });
 }
 
-/// Median ns per step of each plant over 31 interleaved rounds of 20 000 steps.
+/// Median ns per step of each plant over 201 interleaved rounds of 2000
+/// steps (short rounds: fewer of them hit by other processes).
 fn side_by_side(dispatched: &mut LinearPlant, portable: &mut LinearPlant, input: &Input) {
     let mut samples = [Vec::new(), Vec::new()];
-    for _ in 0..31 {
+    for _ in 0..201 {
         for (plant, s) in [&mut *dispatched, &mut *portable]
             .into_iter()
             .zip(&mut samples)
         {
             let t = std::time::Instant::now();
-            for _ in 0..20_000 {
+            for _ in 0..2_000 {
                 plant.step(black_box(input)).unwrap();
             }
-            s.push(t.elapsed().as_nanos() as f64 / 20_000.0);
+            s.push(t.elapsed().as_nanos() as f64 / 2_000.0);
         }
     }
     let [d, p] = samples.map(|mut s| {
         s.sort_by(f64::total_cmp);
-        s[15]
+        s[100]
     });
     println!(
-        "\nlinear step side by side (median of 31 interleaved rounds): {} kernel {d:.1} ns, portable {p:.1} ns, ratio {:.2}\n",
+        "\nlinear step side by side (median of 201 interleaved rounds): {} kernel {d:.1} ns, portable {p:.1} ns, ratio {:.2}\n",
         dispatched.kernel().name(),
         d / p
     );

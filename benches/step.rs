@@ -99,7 +99,9 @@ fn benches(c: &mut Criterion) {
 }
 
 /// Median over `rounds` of the mean ns per call of each of `work` over
-/// `calls` calls; the rounds of the different functions are interleaved.
+/// `calls` calls; the rounds of the different functions are interleaved, and
+/// short (well under a scheduler time slice), so that other processes on a
+/// shared machine inflate fewer of them.
 fn interleaved_medians(work: &mut [&mut dyn FnMut()], calls: u32, rounds: usize) -> Vec<f64> {
     let mut samples = vec![Vec::with_capacity(rounds); work.len()];
     for _ in 0..rounds {
@@ -181,11 +183,11 @@ fn ratios() {
                 black_box(model.evaluate_reference(black_box(&state), black_box(&input), law)).ok();
             },
         ],
-        5000,
-        31,
+        1000,
+        201,
     );
     let [step, into, evaluate, reference] = [ns[0], ns[1], ns[2], ns[3]];
-    println!("\nside by side (median of 31 interleaved rounds of 5000 calls)");
+    println!("\nside by side (median of 201 interleaved rounds of 1000 calls)");
     println!("{:<40} {:>9.1} ns", "RK4 step", step);
     println!(
         "{:<40} {:>9.1} ns",
