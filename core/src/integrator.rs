@@ -8,7 +8,7 @@
 //!   stiff parameter sets (it costs ~25 evaluations and a 24×24 LU a step).
 
 use crate::coords::{NQ, NS, NZ};
-use crate::model::{DynamicsError, Evaluation, Model};
+use crate::model::{DynamicsError, Evaluation, Model, RoadUnder};
 use crate::state::{Input, State};
 use nalgebra::{SMatrix, SVector};
 
@@ -94,8 +94,13 @@ fn advance(state: &State, h: f64, rate: &Rate) -> State {
 // (the RK4 step's code shrinks by ~27 KB on a Cortex-M4F).
 #[cfg_attr(not(feature = "compact"), inline(always))]
 #[cfg_attr(feature = "compact", inline(never))]
-fn rate(model: &Model, state: &State, input: &Input) -> Result<Rate, DynamicsError> {
-    let (qdd, sdot) = model.derivatives(state, input)?;
+fn rate<R: RoadUnder + ?Sized>(
+    model: &Model,
+    state: &State,
+    input: &Input,
+    road: &R,
+) -> Result<Rate, DynamicsError> {
+    let (qdd, sdot) = model.derivatives(state, input, road)?;
     Ok(Rate {
         qd: state.qd,
         qdd,
@@ -103,26 +108,29 @@ fn rate(model: &Model, state: &State, input: &Input) -> Result<Rate, DynamicsErr
     })
 }
 
-/// Advance `state` by `h` with constant `input`. `first` is the rate at
-/// `state` if the caller already has it (first-same-as-last reuse).
+/// Advance `state` by `h` with the torques of `input` held and the road
+/// from `road` (the input's, held, or a profile sampled at every stage).
+/// `first` is the rate at `state` if the caller already has it
+/// (first-same-as-last reuse).
 #[inline]
-pub(crate) fn advance_by(
+pub(crate) fn advance_by<R: RoadUnder + ?Sized>(
     method: Integrator,
     model: &Model,
     state: &State,
     input: &Input,
+    road: &R,
     h: f64,
     first: Option<Rate>,
 ) -> Result<State, DynamicsError> {
     let k1 = match first {
         Some(k) => k,
-        None => rate(model, state, input)?,
+        None => rate(model, state, input, road)?,
     };
     match method {
         Integrator::Rk4 => {
-            let k2 = rate(model, &advance(state, 0.5 * h, &k1), input)?;
-            let k3 = rate(model, &advance(state, 0.5 * h, &k2), input)?;
-            let k4 = rate(model, &advance(state, h, &k3), input)?;
+            let k2 = rate(model, &advance(state, 0.5 * h, &k1), input, road)?;
+            let k3 = rate(model, &advance(state, 0.5 * h, &k2), input, road)?;
+            let k4 = rate(model, &advance(state, h, &k3), input, road)?;
             let mut out = *state;
             let w = h / 6.0;
             for i in 0..NQ {
@@ -145,7 +153,7 @@ pub(crate) fn advance_by(
             }
             Ok(out)
         }
-        Integrator::LinearlyImplicitEuler => linearly_implicit(model, state, input, h, &k1),
+        Integrator::LinearlyImplicitEuler => linearly_implicit(model, state, input, road, h, &k1),
     }
 }
 
@@ -176,10 +184,11 @@ fn rate_vector(r: &Rate) -> SVector<f64, NZ> {
 // Out of line: its 24×24 matrices (~14 KB) would otherwise sit in the frame
 // of every step, whichever method it uses.
 #[inline(never)]
-fn linearly_implicit(
+fn linearly_implicit<R: RoadUnder + ?Sized>(
     model: &Model,
     state: &State,
     input: &Input,
+    road: &R,
     h: f64,
     k1: &Rate,
 ) -> Result<State, DynamicsError> {
@@ -190,7 +199,7 @@ fn linearly_implicit(
         let step = 1e-7 * (1.0 + libm::fabs(z[j]));
         let mut zp = z;
         zp[j] += step;
-        let fp = rate_vector(&rate(model, &from_vector(&zp), input)?);
+        let fp = rate_vector(&rate(model, &from_vector(&zp), input, road)?);
         jac.set_column(j, &((fp - f0) / step));
     }
     let system = SMatrix::<f64, NZ, NZ>::identity() - jac * h;

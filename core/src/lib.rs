@@ -37,6 +37,7 @@ pub mod modal;
 pub mod model;
 pub mod outputs;
 pub mod params;
+pub mod road;
 pub mod simulator;
 pub mod state;
 
@@ -50,5 +51,6 @@ pub use model::{
 };
 pub use outputs::{Channel, Outputs, N_CHANNELS};
 pub use params::{ParamError, Params};
+pub use road::RoadSource;
 pub use simulator::{Plant, Simulator, StepConfig, StepError};
 pub use state::{Input, InputError, InputErrorKind, InputLimits, State};

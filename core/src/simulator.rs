@@ -8,9 +8,11 @@
 //! evaluation the step already made), so callers that read them only every
 //! few steps do not pay for the rest.
 
+use crate::coords::Axle;
 use crate::integrator::{advance_by, Integrator, Rate};
-use crate::model::{ContactLaw, DynamicsError, Evaluation, Model};
+use crate::model::{ContactLaw, DynamicsError, Evaluation, Model, RoadUnder, Sampled};
 use crate::outputs::Outputs;
+use crate::road::RoadSource;
 use crate::state::{Input, InputError, InputLimits, State};
 use core::cell::OnceCell;
 use core::fmt;
@@ -196,9 +198,56 @@ impl Simulator {
     }
 }
 
-impl Plant for Simulator {
-    fn step(&mut self, input: &Input) -> Result<(), StepError> {
-        input.check(&self.config.limits).map_err(StepError::Input)?;
+impl Simulator {
+    /// Advance one step `dt` with the drive torques `torque` [N·m] held and
+    /// the road taken from the profile `road`, sampled at every integrator
+    /// stage under each tire (see the `road` module). Afterwards `input()`
+    /// holds the torques and the road under the tires at the new state, and
+    /// the outputs are all of that instant. On `Err` nothing changes.
+    pub fn step_on_road<R: RoadSource + ?Sized>(
+        &mut self,
+        torque: [f64; 2],
+        road: &R,
+    ) -> Result<(), StepError> {
+        let at_start = self.road_input(torque, road, &self.state);
+        at_start
+            .check(&self.config.limits)
+            .map_err(StepError::Input)?;
+        let next = self.integrate(&at_start, &Sampled(road))?;
+        let at_end = self.road_input(torque, road, &next);
+        self.commit(next, &at_end)
+    }
+
+    /// The input with `torque` and the road under the tires at `state`.
+    fn road_input<R: RoadSource + ?Sized>(
+        &self,
+        torque: [f64; 2],
+        road: &R,
+        state: &State,
+    ) -> Input {
+        let (x, x_dot) = self.model.tire_x(state);
+        let mut input = Input {
+            torque,
+            ..Input::default()
+        };
+        for axle in Axle::ALL {
+            let k = axle.index();
+            let (eta, eta_dot) = Sampled(road).under(axle, x[k], x_dot[k]);
+            input.road_height[k] = eta;
+            input.road_rate[k] = eta_dot;
+        }
+        input
+    }
+
+    /// The state after one step from the current one: torques of `input`
+    /// held, the road from `road`. `input` must be what `road` gives at the
+    /// current state, so that the last evaluation can serve as the first stage.
+    #[inline(always)]
+    fn integrate<R: RoadUnder + ?Sized>(
+        &self,
+        input: &Input,
+        road: &R,
+    ) -> Result<State, StepError> {
         let h = self.config.substep();
         let method = self.config.integrator;
         // First-same-as-last: the evaluation that produced the outputs is the
@@ -207,11 +256,17 @@ impl Plant for Simulator {
             (self.last_input == *input).then(|| Rate::of(&self.state, &self.evals[self.current]));
         let mut next = self.state;
         for _ in 0..self.config.substeps {
-            next = advance_by(method, &self.model, &next, input, h, first.take())?;
+            next = advance_by(method, &self.model, &next, input, road, h, first.take())?;
             if let Some(i) = next.first_non_finite() {
                 return Err(StepError::NonFiniteState(i));
             }
         }
+        Ok(next)
+    }
+
+    /// Evaluate at `next` with `input` and make it the current state.
+    #[inline(always)]
+    fn commit(&mut self, next: State, input: &Input) -> Result<(), StepError> {
         let scratch = 1 - self.current;
         self.model.evaluate_into(
             &next,
@@ -225,6 +280,14 @@ impl Plant for Simulator {
         self.steps += 1;
         self.last_input = *input;
         Ok(())
+    }
+}
+
+impl Plant for Simulator {
+    fn step(&mut self, input: &Input) -> Result<(), StepError> {
+        input.check(&self.config.limits).map_err(StepError::Input)?;
+        let next = self.integrate(input, input)?;
+        self.commit(next, input)
     }
 
     fn state(&self) -> &State {

@@ -12,6 +12,7 @@ use super::forces::{Context, ForceElement, Loads};
 use super::kinematics::{dot, Kinematics};
 use super::Model;
 use crate::coords::{Axle, BETA_F, BETA_R, NQ, NS, THETA_F, THETA_WF, X_F, Y_F};
+use crate::road::RoadSource;
 use crate::state::{Input, State};
 use core::fmt;
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
@@ -180,42 +181,44 @@ pub struct Evaluation {
 }
 
 impl Model {
-    /// The tire contacts at `(state, input)`.
+    /// The tire contacts at `state` over the road `road`.
     #[inline(always)]
-    pub(crate) fn contacts(
+    pub(crate) fn contacts<R: RoadUnder + ?Sized>(
         &self,
         kin: &Kinematics,
         state: &State,
-        input: &Input,
+        road: &R,
         law: ContactLaw,
     ) -> [Contact; 2] {
         [
-            self.contact(Axle::Front, kin, state, input, law),
-            self.contact(Axle::Rear, kin, state, input, law),
+            self.contact(Axle::Front, kin, state, road, law),
+            self.contact(Axle::Rear, kin, state, road, law),
         ]
     }
 
     #[inline(always)]
-    fn contact(
+    fn contact<R: RoadUnder + ?Sized>(
         &self,
         axle: Axle,
         kin: &Kinematics,
         state: &State,
-        input: &Input,
+        road: &R,
         law: ContactLaw,
     ) -> Contact {
         let (i, t, k) = (axle.tire_height(), axle.tire_angle(), axle.index());
+        let kk = kin.axle(axle);
+        let (eta, eta_dot) = road.under(axle, kk.hub[0], kk.hub_vel[0]);
         Contact::new(
             self.params(),
             law,
-            kin.axle(axle),
+            kk,
             state.q[i],
             state.qd[i],
             state.q[t],
             state.qd[t],
             state.s[k],
-            input.road_height[k],
-            input.road_rate[k],
+            eta,
+            eta_dot,
         )
     }
 
@@ -269,7 +272,7 @@ impl Model {
         law: ContactLaw,
         out: &mut Evaluation,
     ) -> Result<(), DynamicsError> {
-        self.forward(Path::Fused, state, input, law, out)
+        self.forward(Path::Fused, state, input, input, law, out)
     }
 
     /// The same evaluation through the readable reference path: each force
@@ -284,25 +287,22 @@ impl Model {
         law: ContactLaw,
     ) -> Result<Evaluation, DynamicsError> {
         let mut eval = Evaluation::default();
-        self.forward(Path::Reference, state, input, law, &mut eval)?;
+        self.forward(Path::Reference, state, input, input, law, &mut eval)?;
         Ok(eval)
     }
 
-    /// Only `(q̈, ṡ)`: the integrators' inner evaluation.
+    /// Only `(q̈, ṡ)`: the integrators' inner evaluation, with the torques
+    /// of `input` and the road from `road`.
     #[inline(always)]
-    pub(crate) fn derivatives(
+    pub(crate) fn derivatives<R: RoadUnder + ?Sized>(
         &self,
         state: &State,
         input: &Input,
+        road: &R,
     ) -> Result<([f64; NQ], [f64; NS]), DynamicsError> {
         let mut rates = Rates::default();
-        self.forward(
-            Path::Fused,
-            state,
-            input,
-            ContactLaw::Unilateral,
-            &mut rates,
-        )?;
+        let law = ContactLaw::Unilateral;
+        self.forward(Path::Fused, state, input, road, law, &mut rates)?;
         Ok((rates.qdd, rates.sdot))
     }
 
@@ -313,16 +313,18 @@ impl Model {
     /// integrators' [`Rates`] only `(q̈, ṡ)`, and the stages they skip are
     /// neither stored nor (for `M`) converted.
     #[inline(always)]
-    pub(crate) fn forward<S: Sink>(
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn forward<S: Sink, R: RoadUnder + ?Sized>(
         &self,
         path: Path,
         state: &State,
         input: &Input,
+        road: &R,
         law: ContactLaw,
         sink: &mut S,
     ) -> Result<(), DynamicsError> {
         let kin = Kinematics::new(self, &state.q, &state.qd);
-        let contacts = self.contacts(&kin, state, input, law);
+        let contacts = self.contacts(&kin, state, road, law);
         let qdd = match path {
             Path::Fused => {
                 let (net_force, block) =
@@ -368,6 +370,33 @@ impl Model {
         let mut loads = Loads::default();
         loads.add_all(&cx);
         loads.project(self, kin)
+    }
+}
+
+/// Where the contacts stage of [`Model::forward`] reads the road under a
+/// tire: `(eta, η̇)` [m, m/s] for the tire of `axle` whose contact is at
+/// `x` [m] moving at `x_dot` [m/s] (see the `road` module).
+pub(crate) trait RoadUnder {
+    fn under(&self, axle: Axle, x: f64, x_dot: f64) -> (f64, f64);
+}
+
+/// Client-given road: the input's values, held whatever the state.
+impl RoadUnder for Input {
+    #[inline(always)]
+    fn under(&self, axle: Axle, _x: f64, _x_dot: f64) -> (f64, f64) {
+        let k = axle.index();
+        (self.road_height[k], self.road_rate[k])
+    }
+}
+
+/// A road profile sampled at the contact: `η = eta(x)`, `η̇ = eta'(x) ẋ`.
+pub(crate) struct Sampled<'a, R: ?Sized>(pub &'a R);
+
+impl<R: RoadSource + ?Sized> RoadUnder for Sampled<'_, R> {
+    #[inline(always)]
+    fn under(&self, _axle: Axle, x: f64, x_dot: f64) -> (f64, f64) {
+        let (height, slope) = self.0.sample(x);
+        (height, slope * x_dot)
     }
 }
 

@@ -23,6 +23,7 @@ mod kinematics;
 
 pub use contact::{Contact, ContactLaw, ContactRegime};
 pub use dynamics::{DynamicsError, Evaluation, MassMatrix};
+pub(crate) use dynamics::{RoadUnder, Sampled};
 pub use energy::Energy;
 pub use forces::ForceElement;
 pub(crate) use kinematics::Kinematics;
