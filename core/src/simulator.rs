@@ -209,34 +209,15 @@ impl Simulator {
         torque: [f64; 2],
         road: &R,
     ) -> Result<(), StepError> {
-        let at_start = self.road_input(torque, road, &self.state);
+        // The current evaluation's kinematics are those of `self.state`.
+        let kin = &self.evals[self.current].kin;
+        let at_start = road_input(torque, road, &kin.hub_x());
         at_start
             .check(&self.config.limits)
             .map_err(StepError::Input)?;
         let next = self.integrate(&at_start, &Sampled(road))?;
-        let at_end = self.road_input(torque, road, &next);
+        let at_end = road_input(torque, road, &self.model.tire_x(&next));
         self.commit(next, &at_end)
-    }
-
-    /// The input with `torque` and the road under the tires at `state`.
-    fn road_input<R: RoadSource + ?Sized>(
-        &self,
-        torque: [f64; 2],
-        road: &R,
-        state: &State,
-    ) -> Input {
-        let (x, x_dot) = self.model.tire_x(state);
-        let mut input = Input {
-            torque,
-            ..Input::default()
-        };
-        for axle in Axle::ALL {
-            let k = axle.index();
-            let (eta, eta_dot) = Sampled(road).under(axle, x[k], x_dot[k]);
-            input.road_height[k] = eta;
-            input.road_rate[k] = eta_dot;
-        }
-        input
     }
 
     /// The state after one step from the current one: torques of `input`
@@ -281,6 +262,26 @@ impl Simulator {
         self.last_input = *input;
         Ok(())
     }
+}
+
+/// The input with `torque` and the road under the tires whose contacts are
+/// at `x` [m] moving at `x_dot` [m/s] (`[front, rear]`).
+fn road_input<R: RoadSource + ?Sized>(
+    torque: [f64; 2],
+    road: &R,
+    (x, x_dot): &([f64; 2], [f64; 2]),
+) -> Input {
+    let mut input = Input {
+        torque,
+        ..Input::default()
+    };
+    for axle in Axle::ALL {
+        let k = axle.index();
+        let (eta, eta_dot) = Sampled(road).under(axle, x[k], x_dot[k]);
+        input.road_height[k] = eta;
+        input.road_rate[k] = eta_dot;
+    }
+    input
 }
 
 impl Plant for Simulator {

@@ -73,6 +73,13 @@ impl Kinematics {
         &self.axles[axle.index()]
     }
 
+    /// Hub (tire contact) x [m] and x-velocity [m/s] of each axle, `[front, rear]`.
+    #[inline]
+    pub fn hub_x(&self) -> ([f64; 2], [f64; 2]) {
+        let [f, r] = &self.axles;
+        ([f.hub[0], r.hub[0]], [f.hub_vel[0], r.hub_vel[0]])
+    }
+
     /// A point fixed in the frame at `w` (frame coordinates), relative to
     /// the frame centre, in inertial axes: `R(theta_f) w`.
     #[inline(always)]
