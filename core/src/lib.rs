@@ -41,6 +41,7 @@ pub mod outputs;
 pub mod params;
 pub mod plant;
 pub mod record;
+pub mod road;
 pub mod simulator;
 pub mod state;
 
@@ -57,5 +58,6 @@ pub use model::{
 pub use outputs::{Channel, Outputs, N_CHANNELS};
 pub use params::{ParamError, Params};
 pub use plant::{AnyPlant, PlantError, PlantKind};
+pub use road::RoadSource;
 pub use simulator::{Plant, Simulator, StepConfig, StepError, MAX_RUN_STEPS};
 pub use state::{Input, InputError, InputErrorKind, InputLimits, State};

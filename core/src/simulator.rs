@@ -12,11 +12,12 @@
 //! few steps do not pay for the rest.
 
 use crate::bounds::{first_violation, stiffest_mode, OutOfBounds, StabilityHint, StateBounds};
-use crate::coords::{NQ, NZ, THETA_F};
+use crate::coords::{Axle, NQ, NZ, THETA_F};
 use crate::events::Events;
 use crate::integrator::{advance_by, Integrator, Rate};
-use crate::model::{ContactLaw, DynamicsError, Evaluation, Model};
+use crate::model::{ContactLaw, DynamicsError, Evaluation, Model, RoadUnder, Sampled};
 use crate::outputs::Outputs;
+use crate::road::RoadSource;
 use crate::state::{Input, InputError, InputLimits, State};
 use core::cell::OnceCell;
 use core::fmt;
@@ -358,9 +359,37 @@ impl Simulator {
     }
 }
 
-impl Plant for Simulator {
-    fn step(&mut self, input: &Input) -> Result<(), StepError> {
-        input.check(&self.config.limits).map_err(StepError::Input)?;
+impl Simulator {
+    /// Advance one step `dt` with the drive torques `torque` [N·m] held and
+    /// the road taken from the profile `road`, sampled at every integrator
+    /// stage under each tire (see the `road` module). Afterwards `input()`
+    /// holds the torques and the road under the tires at the new state, and
+    /// the outputs are all of that instant. On `Err` nothing changes.
+    pub fn step_on_road<R: RoadSource + ?Sized>(
+        &mut self,
+        torque: [f64; 2],
+        road: &R,
+    ) -> Result<(), StepError> {
+        // The current evaluation's kinematics are those of `self.state`.
+        let kin = &self.evals[self.current].kin;
+        let at_start = road_input(torque, road, &kin.hub_x());
+        at_start
+            .check(&self.config.limits)
+            .map_err(StepError::Input)?;
+        let next = self.integrate(&at_start, &Sampled(road))?;
+        let at_end = road_input(torque, road, &self.model.tire_x(&next));
+        self.commit(next, &at_end)
+    }
+
+    /// The state after one step from the current one: torques of `input`
+    /// held, the road from `road`. `input` must be what `road` gives at the
+    /// current state, so that the last evaluation can serve as the first stage.
+    #[inline(always)]
+    fn integrate<R: RoadUnder + ?Sized>(
+        &self,
+        input: &Input,
+        road: &R,
+    ) -> Result<State, StepError> {
         let h = self.config.substep();
         let method = self.config.integrator;
         // First-same-as-last: the evaluation that produced the outputs is the
@@ -369,11 +398,17 @@ impl Plant for Simulator {
             (self.last_input == *input).then(|| Rate::of(&self.state, &self.evals[self.current]));
         let mut next = self.state;
         for _ in 0..self.config.substeps {
-            next = advance_by(method, &self.model, &next, input, h, first.take())?;
+            next = advance_by(method, &self.model, &next, input, road, h, first.take())?;
             if let Some(i) = first_violation(&self.limits, &next) {
                 return Err(self.refusal(&next, i));
             }
         }
+        Ok(next)
+    }
+
+    /// Evaluate at `next` with `input` and make it the current state.
+    #[inline(always)]
+    fn commit(&mut self, next: State, input: &Input) -> Result<(), StepError> {
         let scratch = 1 - self.current;
         self.model.evaluate_into(
             &next,
@@ -391,6 +426,34 @@ impl Plant for Simulator {
         let time = self.time();
         self.events.observe(time, next.q[THETA_F], normal);
         Ok(())
+    }
+}
+
+/// The input with `torque` and the road under the tires whose contacts are
+/// at `x` [m] moving at `x_dot` [m/s] (`[front, rear]`).
+fn road_input<R: RoadSource + ?Sized>(
+    torque: [f64; 2],
+    road: &R,
+    (x, x_dot): &([f64; 2], [f64; 2]),
+) -> Input {
+    let mut input = Input {
+        torque,
+        ..Input::default()
+    };
+    for axle in Axle::ALL {
+        let k = axle.index();
+        let (eta, eta_dot) = Sampled(road).under(axle, x[k], x_dot[k]);
+        input.road_height[k] = eta;
+        input.road_rate[k] = eta_dot;
+    }
+    input
+}
+
+impl Plant for Simulator {
+    fn step(&mut self, input: &Input) -> Result<(), StepError> {
+        input.check(&self.config.limits).map_err(StepError::Input)?;
+        let next = self.integrate(input, input)?;
+        self.commit(next, input)
     }
 
     fn events(&self) -> Events {

@@ -1,6 +1,7 @@
 //! The model against an independent symbolic derivation of MODEL.md
 //! (SymPy, Lagrange's equations): one state with both tires sliding.
-
+// Coordinate-indexed loops over several arrays read clearer than iterators here.
+#![allow(clippy::needless_range_loop)]
 // Per-coordinate arrays are compared index by index.
 #![allow(clippy::needless_range_loop)]
 

@@ -3,12 +3,16 @@
 //! `M` has a dense 5×5 block on `(theta_f, x_f, y_f, beta_R, beta_F)` and a
 //! constant diagonal on the six wheel/tire coordinates (`J_w, J_w, J_t, J_t,
 //! m_t, m_t`), so the solve is six divisions and one 5×5 Cholesky.
+//!
+//! `Model::forward` runs the stages once for every kind of evaluation; see
+//! the `model` module for its variants.
 
 use super::contact::{Contact, ContactLaw};
 use super::forces::{Context, ForceElement, Loads};
 use super::kinematics::{dot, Kinematics};
 use super::Model;
 use crate::coords::{Axle, BETA_F, BETA_R, NQ, NS, THETA_F, THETA_WF, X_F, Y_F};
+use crate::road::RoadSource;
 use crate::state::{Input, State};
 use core::fmt;
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
@@ -16,7 +20,7 @@ use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 /// Coordinates of the dense block, in block order.
 pub(crate) const DENSE: [usize; 5] = [THETA_F, X_F, Y_F, BETA_R, BETA_F];
 /// Position of an axle's link angle inside the dense block.
-const fn dense_link(axle: Axle) -> usize {
+pub(crate) const fn dense_link(axle: Axle) -> usize {
     match axle {
         Axle::Front => 4,
         Axle::Rear => 3,
@@ -177,42 +181,44 @@ pub struct Evaluation {
 }
 
 impl Model {
-    /// The tire contacts at `(state, input)`.
+    /// The tire contacts at `state` over the road `road`.
     #[inline(always)]
-    pub(crate) fn contacts(
+    pub(crate) fn contacts<R: RoadUnder + ?Sized>(
         &self,
         kin: &Kinematics,
         state: &State,
-        input: &Input,
+        road: &R,
         law: ContactLaw,
     ) -> [Contact; 2] {
         [
-            self.contact(Axle::Front, kin, state, input, law),
-            self.contact(Axle::Rear, kin, state, input, law),
+            self.contact(Axle::Front, kin, state, road, law),
+            self.contact(Axle::Rear, kin, state, road, law),
         ]
     }
 
     #[inline(always)]
-    fn contact(
+    fn contact<R: RoadUnder + ?Sized>(
         &self,
         axle: Axle,
         kin: &Kinematics,
         state: &State,
-        input: &Input,
+        road: &R,
         law: ContactLaw,
     ) -> Contact {
         let (i, t, k) = (axle.tire_height(), axle.tire_angle(), axle.index());
+        let kk = kin.axle(axle);
+        let (eta, eta_dot) = road.under(axle, kk.hub[0], kk.hub_vel[0]);
         Contact::new(
             self.params(),
             law,
-            kin.axle(axle),
+            kk,
             state.q[i],
             state.qd[i],
             state.q[t],
             state.qd[t],
             state.s[k],
-            input.road_height[k],
-            input.road_rate[k],
+            eta,
+            eta_dot,
         )
     }
 
@@ -266,38 +272,87 @@ impl Model {
         law: ContactLaw,
         out: &mut Evaluation,
     ) -> Result<(), DynamicsError> {
-        out.kin = Kinematics::new(self, &state.q, &state.qd);
-        out.contacts = self.contacts(&out.kin, state, input, law);
-        out.net_force = self.net_force(state, input, &out.kin, &out.contacts);
-        out.mass = MassMatrix::new(self, &out.kin);
-        out.qdd = out
-            .mass
-            .solve(&out.net_force)
-            .ok_or(DynamicsError::SingularMassMatrix)?;
-        out.sdot = [out.contacts[0].anchor_rate, out.contacts[1].anchor_rate];
-        check_finite(&out.qdd, &out.sdot)
+        self.forward(Path::Fused, state, input, input, law, out)
     }
 
-    /// Only `(q̈, ṡ)`: the integrators' inner evaluation.
-    #[inline(always)]
-    pub(crate) fn derivatives(
+    /// The same evaluation through the readable reference path: each force
+    /// element's physical loads projected by virtual work (as
+    /// [`Model::element_force`]), `M` assembled body by body and solved with
+    /// a Cholesky factorization. Agrees with [`Model::evaluate`] to rounding
+    /// (~1e-12 relative); for checks and inspection, not for stepping.
+    pub fn evaluate_reference(
         &self,
         state: &State,
         input: &Input,
-    ) -> Result<([f64; NQ], [f64; NS]), DynamicsError> {
-        let kin = Kinematics::new(self, &state.q, &state.qd);
-        let contacts = self.contacts(&kin, state, input, ContactLaw::Unilateral);
-        let net_force = self.net_force(state, input, &kin, &contacts);
-        let qdd = MassMatrix::new(self, &kin)
-            .solve(&net_force)
-            .ok_or(DynamicsError::SingularMassMatrix)?;
-        let sdot = [contacts[0].anchor_rate, contacts[1].anchor_rate];
-        check_finite(&qdd, &sdot)?;
-        Ok((qdd, sdot))
+        law: ContactLaw,
+    ) -> Result<Evaluation, DynamicsError> {
+        let mut eval = Evaluation::default();
+        self.forward(Path::Reference, state, input, input, law, &mut eval)?;
+        Ok(eval)
     }
 
+    /// Only `(q̈, ṡ)`: the integrators' inner evaluation, with the torques
+    /// of `input` and the road from `road`.
     #[inline(always)]
-    fn net_force(
+    pub(crate) fn derivatives<R: RoadUnder + ?Sized>(
+        &self,
+        state: &State,
+        input: &Input,
+        road: &R,
+    ) -> Result<([f64; NQ], [f64; NS]), DynamicsError> {
+        let mut rates = Rates::default();
+        let law = ContactLaw::Unilateral;
+        self.forward(Path::Fused, state, input, road, law, &mut rates)?;
+        Ok((rates.qdd, rates.sdot))
+    }
+
+    /// The forward pipeline, the one sequence of stages behind every
+    /// evaluation (MuJoCo's `mj_forwardSkip`): kinematics → contacts →
+    /// generalized force and mass matrix (by `path`) → `q̈`, `ṡ` → finiteness.
+    /// `sink` decides what is kept: an [`Evaluation`] keeps every stage, the
+    /// integrators' [`Rates`] only `(q̈, ṡ)`, and the stages they skip are
+    /// neither stored nor (for `M`) converted.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn forward<S: Sink, R: RoadUnder + ?Sized>(
+        &self,
+        path: Path,
+        state: &State,
+        input: &Input,
+        road: &R,
+        law: ContactLaw,
+        sink: &mut S,
+    ) -> Result<(), DynamicsError> {
+        let kin = Kinematics::new(self, &state.q, &state.qd);
+        let contacts = self.contacts(&kin, state, road, law);
+        let qdd = match path {
+            Path::Fused => {
+                let (net_force, block) =
+                    super::fused::force_and_mass(self, state, input, &kin, &contacts);
+                if S::KEEP_STAGES {
+                    let mass = block.mass_matrix(self.params());
+                    sink.stages(&kin, &contacts, &mass, &net_force);
+                }
+                block.solve(self, &net_force)
+            }
+            Path::Reference => {
+                let net_force = self.net_force_by_elements(state, input, &kin, &contacts);
+                let mass = MassMatrix::new(self, &kin);
+                if S::KEEP_STAGES {
+                    sink.stages(&kin, &contacts, &mass, &net_force);
+                }
+                mass.solve(&net_force)
+            }
+        }
+        .ok_or(DynamicsError::SingularMassMatrix)?;
+        let sdot = [contacts[0].anchor_rate, contacts[1].anchor_rate];
+        sink.rates(&qdd, &sdot);
+        check_finite(&qdd, &sdot)
+    }
+
+    /// `Q − b` as the sum of every element's projected loads.
+    #[inline(always)]
+    fn net_force_by_elements(
         &self,
         state: &State,
         input: &Input,
@@ -318,8 +373,113 @@ impl Model {
     }
 }
 
+/// Where the contacts stage of [`Model::forward`] reads the road under a
+/// tire: `(eta, η̇)` [m, m/s] for the tire of `axle` whose contact is at
+/// `x` [m] moving at `x_dot` [m/s] (see the `road` module).
+pub(crate) trait RoadUnder {
+    fn under(&self, axle: Axle, x: f64, x_dot: f64) -> (f64, f64);
+}
+
+/// Client-given road: the input's values, held whatever the state.
+impl RoadUnder for Input {
+    #[inline(always)]
+    fn under(&self, axle: Axle, _x: f64, _x_dot: f64) -> (f64, f64) {
+        let k = axle.index();
+        (self.road_height[k], self.road_rate[k])
+    }
+}
+
+/// A road profile sampled at the contact: `η = eta(x)`, `η̇ = eta'(x) ẋ`.
+pub(crate) struct Sampled<'a, R: ?Sized>(pub &'a R);
+
+impl<R: RoadSource + ?Sized> RoadUnder for Sampled<'_, R> {
+    #[inline(always)]
+    fn under(&self, _axle: Axle, x: f64, x_dot: f64) -> (f64, f64) {
+        let (height, slope) = self.0.sample(x);
+        (height, slope * x_dot)
+    }
+}
+
+/// How the force and mass stage of [`Model::forward`] is computed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Path {
+    /// Fused generalized forces, precomputed constants, structured solve
+    /// (`fused`): the hot path.
+    Fused,
+    /// Per-element loads and the virtual-work projection (`forces`).
+    Reference,
+}
+
+/// What a pass of [`Model::forward`] keeps.
+pub(crate) trait Sink {
+    /// Whether kinematics, contacts, `M` and `Q − b` are kept.
+    const KEEP_STAGES: bool;
+    /// The stages before the accelerations (called only if `KEEP_STAGES`).
+    fn stages(
+        &mut self,
+        kin: &Kinematics,
+        contacts: &[Contact; 2],
+        mass: &MassMatrix,
+        net_force: &[f64; NQ],
+    );
+    /// `q̈` and `ṡ` (before the finiteness check).
+    fn rates(&mut self, qdd: &[f64; NQ], sdot: &[f64; NS]);
+}
+
+impl Sink for Evaluation {
+    const KEEP_STAGES: bool = true;
+    #[inline(always)]
+    fn stages(
+        &mut self,
+        kin: &Kinematics,
+        contacts: &[Contact; 2],
+        mass: &MassMatrix,
+        net_force: &[f64; NQ],
+    ) {
+        self.kin = *kin;
+        self.contacts = *contacts;
+        self.mass = *mass;
+        self.net_force = *net_force;
+    }
+    #[inline(always)]
+    fn rates(&mut self, qdd: &[f64; NQ], sdot: &[f64; NS]) {
+        self.qdd = *qdd;
+        self.sdot = *sdot;
+    }
+}
+
+/// Only the rates `(q̈, ṡ)`: what an integrator stage needs.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct Rates {
+    pub qdd: [f64; NQ],
+    pub sdot: [f64; NS],
+}
+
+impl Sink for Rates {
+    const KEEP_STAGES: bool = false;
+    #[inline(always)]
+    fn stages(&mut self, _: &Kinematics, _: &[Contact; 2], _: &MassMatrix, _: &[f64; NQ]) {}
+    #[inline(always)]
+    fn rates(&mut self, qdd: &[f64; NQ], sdot: &[f64; NS]) {
+        self.qdd = *qdd;
+        self.sdot = *sdot;
+    }
+}
+
+/// `Ok` if every entry is finite, else the index of the first one that is
+/// not. One branch in the common case (the tests are combined without
+/// short-circuit).
 #[inline(always)]
 fn check_finite(qdd: &[f64; NQ], sdot: &[f64; NS]) -> Result<(), DynamicsError> {
+    if crate::state::all_finite(qdd) & crate::state::all_finite(sdot) {
+        return Ok(());
+    }
+    first_non_finite(qdd, sdot)
+}
+
+#[cold]
+#[inline(never)]
+fn first_non_finite(qdd: &[f64; NQ], sdot: &[f64; NS]) -> Result<(), DynamicsError> {
     for (i, v) in qdd.iter().chain(sdot).enumerate() {
         if !v.is_finite() {
             return Err(DynamicsError::NonFinite(i));
