@@ -25,7 +25,8 @@ fn dispatched_kernel_steps_bit_identically_to_the_portable_one() {
     for step in 0..20_000 {
         // Random torques and road, held for a few steps at a time.
         let input = Input {
-            torque: [rng.uniform(-200.0, 200.0), rng.uniform(-500.0, 800.0)],
+            // Zero mean: the car wanders but stays far inside the state bounds.
+            torque: [rng.uniform(-200.0, 200.0), rng.uniform(-500.0, 500.0)],
             road_height: [rng.uniform(-0.02, 0.02), rng.uniform(-0.02, 0.02)],
             road_rate: [rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0)],
         };

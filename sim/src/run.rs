@@ -2,9 +2,14 @@
 //! watched by observers. It is the only such loop; `halfcar simulate`,
 //! `sweep`, the pictures' tests and the benchmarks all use it.
 //!
-//! Per step: the scenario's input at the current time and state, one
-//! `Plant::step`, then every observer in turn. Outputs are assembled only
-//! when an observer reads them.
+//! Per step: the drive torque at the current time; the nonlinear plant
+//! samples the scenario's road at every integrator stage under each tire
+//! (`Simulator::step_on_road`), the linear plant, whose road is an input,
+//! takes it under the tires at the start of the step and holds it. Then
+//! every observer sees the plant and the input of the new instant (the
+//! torque of the step and the road under the tires at the new state, for
+//! the nonlinear plant). Outputs are assembled only when an observer reads
+//! them.
 
 use crate::scenario::Scenario;
 use anyhow::{anyhow, Result};
@@ -51,11 +56,8 @@ pub fn run(
         o.start(plant, &input)?;
     }
     for i in 1..=steps {
-        let input = scenario.input(model, plant.time(), plant.state());
         let t0 = plant.time();
-        plant
-            .step(&input)
-            .map_err(|e| anyhow!("at t = {t0:.6} s: {e}"))?;
+        let input = step(plant, model, scenario).map_err(|e| anyhow!("at t = {t0:.6} s: {e}"))?;
         for o in observers.iter_mut() {
             o.step(i, plant, &input)?;
         }
@@ -64,6 +66,27 @@ pub fn run(
         steps,
         wall_time: start.elapsed().as_secs_f64(),
     })
+}
+
+/// One step of `scenario`; returns the input of the new instant.
+#[inline]
+fn step(
+    plant: &mut AnyPlant,
+    model: &Model,
+    scenario: &Scenario,
+) -> Result<Input, halfcar_core::StepError> {
+    let torque = scenario.drive.torque(plant.time());
+    match plant {
+        AnyPlant::Nonlinear(sim) => {
+            sim.step_on_road(torque, &scenario.road)?;
+            Ok(*sim.input())
+        }
+        AnyPlant::Linear(_) => {
+            let input = scenario.input(model, plant.time(), plant.state());
+            plant.step(&input)?;
+            Ok(input)
+        }
+    }
 }
 
 /// The first upward crossing of a forward speed, interpolated within the step.

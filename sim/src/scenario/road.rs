@@ -10,6 +10,8 @@ use std::f64::consts::PI;
 use std::sync::Arc;
 
 /// Road height profile `eta(x)` [m] along the track coordinate `x` [m].
+/// It is a `RoadSource`: an offline nonlinear run samples it at every
+/// integrator stage under each tire (`halfcar_core::road`).
 #[derive(Clone, Debug, PartialEq)]
 pub enum Road {
     /// `eta = 0` everywhere.
@@ -239,5 +241,12 @@ mod tests {
         assert_eq!(t.height_and_slope(9.0), (0.04, 0.0));
         assert!(RoadTable::new(&[[0.0, 0.0], [0.0, 1.0]]).is_err());
         assert!(RoadTable::new(&[]).is_err());
+    }
+}
+
+impl halfcar_core::RoadSource for Road {
+    #[inline]
+    fn sample(&self, x: f64) -> (f64, f64) {
+        self.height_and_slope(x)
     }
 }
