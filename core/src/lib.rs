@@ -39,6 +39,7 @@ pub mod outputs;
 pub mod params;
 pub mod plant;
 pub mod record;
+pub mod signals;
 pub mod simulator;
 pub mod state;
 

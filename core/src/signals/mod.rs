@@ -1,0 +1,545 @@
+//! Signals with overrides and faults: what a HIL bench does to the wires
+//! between the car and the controller.
+//!
+//! A [`SignalBench`] holds up to `N` [`Signal`]s. Each one acts on one
+//! *target* — an input `u` (torques, road) or an output channel (the
+//! sensors of `Outputs::CHANNELS`) — with one [`Effect`]: an override
+//! (`replace`, `add`, `multiply`, as CarSim's import variables) or a fault
+//! (stuck-at, offset, gain, noise, dropout, delay, quantisation, rate limit,
+//! as Simulink Fault Analyzer's). It is active in a time window or while its
+//! host says so (an event of a test, a command of a client).
+//!
+//! A host calls it twice per step, at fixed points:
+//!
+//! 1. [`SignalBench::apply_input`] on the input, at the time the step
+//!    starts, before `Plant::step`: the plant is driven with what the
+//!    bench made of the input;
+//! 2. [`SignalBench::apply_outputs`] on the output channel values the step
+//!    produced, at the time the step ends: it returns the *faulted* values
+//!    (what the controller sees) and leaves the true ones in the plant.
+//!
+//! Within each call, signals act in the order they were added, each on the
+//! value the previous ones left, so a gain then an offset is `k x + b`.
+//! Every signal sees every sample, active or not (a delay line fills, a rate
+//! limiter follows), so what it does on activation depends only on the
+//! series, never on when the host happened to look. [`SignalBench::active`]
+//! is the bit set of the signals active in their last sample, for the
+//! published state. The formulas of each effect are those of
+//! [`Effect`] and docs/testing.md.
+//!
+//! Guarantees: no allocation (capacity `N` and the delay line length `D`
+//! are in the type), no panic, no clock, the same numbers on every target
+//! (integer PRNG plus `libm`, module [`rng`]).
+//!
+//! ```
+//! use halfcar_core::signals::{Activation, Effect, Signal, SignalBench, Target};
+//! use halfcar_core::{Input, N_CHANNELS};
+//! let mut bench: SignalBench<4> = SignalBench::new();
+//! let wheel = Target::by_name("wheel_speed_R").unwrap();
+//! bench.add(Signal::new(wheel, Effect::Offset(2.0), Activation::window(1.0, 2.0))).unwrap();
+//! let mut input = Input::rear_torque(300.0);
+//! bench.apply_input(1.5, &mut input);
+//! let mut truth = [0.0; N_CHANNELS];
+//! truth[8] = 40.0;
+//! let seen = bench.apply_outputs(1.5, &truth);
+//! assert_eq!(seen[8], 42.0);
+//! assert!(bench.active().contains(0));
+//! ```
+
+pub mod rng;
+
+use crate::coords::{INPUT_NAMES, NU};
+use crate::outputs::{Outputs, N_CHANNELS};
+use crate::state::Input;
+use core::fmt;
+use rng::Rng;
+
+/// What a signal acts on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum Target {
+    /// Input `u[i]` in `coords::INPUT_NAMES` order (`T_F`, `T_R`, `eta_F`, …).
+    Input(usize),
+    /// Output channel `i` of `Outputs::CHANNELS` (not `time` or `step`).
+    Output(usize),
+}
+
+impl Target {
+    /// `u.<input>` (or a bare input name such as `T_R`) or an output
+    /// channel name such as `wheel_speed_R`.
+    pub fn by_name(name: &str) -> Option<Target> {
+        let bare = name.strip_prefix("u.").unwrap_or(name);
+        if let Some(i) = INPUT_NAMES.iter().position(|n| *n == bare) {
+            return Some(Target::Input(i));
+        }
+        match Outputs::channel_index(name) {
+            Some(i) if i >= FIRST_SENSOR => Some(Target::Output(i)),
+            _ => None,
+        }
+    }
+
+    /// The name: `u.T_R` for inputs, the channel name for outputs.
+    pub fn name(&self) -> &'static str {
+        const U_NAMES: [&str; NU] = [
+            "u.T_F",
+            "u.T_R",
+            "u.eta_F",
+            "u.eta_R",
+            "u.eta_dot_F",
+            "u.eta_dot_R",
+        ];
+        match *self {
+            Target::Input(i) => U_NAMES.get(i).copied().unwrap_or("?"),
+            Target::Output(i) => Outputs::CHANNELS.get(i).map_or("?", |c| c.name),
+        }
+    }
+
+    fn is_valid(&self) -> bool {
+        match *self {
+            Target::Input(i) => i < NU,
+            Target::Output(i) => (FIRST_SENSOR..N_CHANNELS).contains(&i),
+        }
+    }
+}
+
+/// `time` and `step` are the clock, not sensors: no signal acts on them.
+const FIRST_SENSOR: usize = 2;
+
+/// What a dropped-out signal reads.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum Dropout {
+    /// The last value delivered before the dropout (the previous sample's output).
+    Hold,
+    /// Zero.
+    Zero,
+    /// NaN (outputs only: the plant refuses a NaN input).
+    Nan,
+}
+
+/// What a signal does to its target's value `x_k` at sample `k` while
+/// active; `y_k` is what it passes on. Units are the target's.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum Effect {
+    /// Override: `y = v`.
+    Replace(f64),
+    /// Override: `y = x + v`.
+    Add(f64),
+    /// Override: `y = v x`.
+    Multiply(f64),
+    /// Fault, stuck at a value: `y = v`.
+    StuckAt(f64),
+    /// Fault, stuck at the value at activation: `y_k = x_a`, `a` the first
+    /// active sample.
+    StuckLast,
+    /// Fault, offset: `y = x + b`.
+    Offset(f64),
+    /// Fault, gain: `y = k x`.
+    Gain(f64),
+    /// Fault, white Gaussian noise: `y_k = x_k + σ n_j`, `n_j` the `j`-th
+    /// standard normal of the generator seeded with `seed`, `j` counting
+    /// active samples from 0.
+    Noise {
+        /// Standard deviation `σ` ≥ 0, in the target's unit.
+        std_dev: f64,
+        /// Seed of the generator (`rng::Rng::new`).
+        seed: u64,
+    },
+    /// Fault, dropout: `y` is the last value delivered before activation
+    /// (`Hold`: `y_k = y_{a−1}`), `0` or NaN.
+    Dropout(Dropout),
+    /// Fault, delay by `n` samples: `y_k = x_{k−n}` (before `n` samples
+    /// exist, the first one), `1 ≤ n < D`.
+    Delay(u32),
+    /// Fault, quantisation to steps of `q > 0`: `y = q · round(x / q)`
+    /// (halves away from zero).
+    Quantize(f64),
+    /// Fault, rate limit `r > 0` [unit/s]: `y_k = y_{k−1} + clamp(x_k −
+    /// y_{k−1}, −r Δt, r Δt)`, `Δt = t_k − t_{k−1}`.
+    RateLimit(f64),
+}
+
+impl Effect {
+    /// Name as in test files (`replace`, `stuck-last`, `rate-limit`, …).
+    pub const fn name(&self) -> &'static str {
+        match self {
+            Effect::Replace(_) => "replace",
+            Effect::Add(_) => "add",
+            Effect::Multiply(_) => "multiply",
+            Effect::StuckAt(_) => "stuck",
+            Effect::StuckLast => "stuck-last",
+            Effect::Offset(_) => "offset",
+            Effect::Gain(_) => "gain",
+            Effect::Noise { .. } => "noise",
+            Effect::Dropout(_) => "dropout",
+            Effect::Delay(_) => "delay",
+            Effect::Quantize(_) => "quantize",
+            Effect::RateLimit(_) => "rate-limit",
+        }
+    }
+
+    /// An override (`replace`, `add`, `multiply`) rather than a fault.
+    pub const fn is_override(&self) -> bool {
+        matches!(
+            self,
+            Effect::Replace(_) | Effect::Add(_) | Effect::Multiply(_)
+        )
+    }
+}
+
+/// When a signal is active.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum Activation {
+    /// For samples at times `start ≤ t < end` [s] (`end` may be infinite).
+    Window {
+        /// First time [s].
+        start: f64,
+        /// End time [s], excluded.
+        end: f64,
+    },
+    /// While the host says so ([`SignalBench::set_active`]); off at first.
+    Manual,
+}
+
+impl Activation {
+    /// Active for `start ≤ t < end` [s].
+    pub const fn window(start: f64, end: f64) -> Activation {
+        Activation::Window { start, end }
+    }
+
+    /// Active from `start` [s] on.
+    pub const fn from(start: f64) -> Activation {
+        Activation::Window {
+            start,
+            end: f64::INFINITY,
+        }
+    }
+}
+
+/// One override or fault on one target.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Signal {
+    /// What it acts on.
+    pub target: Target,
+    /// What it does.
+    pub effect: Effect,
+    /// When.
+    pub activation: Activation,
+}
+
+impl Signal {
+    /// A signal.
+    pub const fn new(target: Target, effect: Effect, activation: Activation) -> Signal {
+        Signal {
+            target,
+            effect,
+            activation,
+        }
+    }
+}
+
+/// Index of a signal in its bench (the order it was added, from 0); also
+/// its bit in [`ActiveSet`].
+pub type SignalId = usize;
+
+/// Which signals were active in their last sample: bit `id` set for
+/// signal `id`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct ActiveSet(pub u64);
+
+impl ActiveSet {
+    /// Signal `id` is active.
+    pub const fn contains(&self, id: SignalId) -> bool {
+        id < 64 && self.0 & (1 << id) != 0
+    }
+}
+
+/// Why a signal was refused, or an id unknown.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum SignalError {
+    /// The bench already holds `N` signals.
+    Full,
+    /// No such input, or an output that is not a sensor (`time`, `step`).
+    BadTarget,
+    /// A parameter out of its range; says which rule.
+    BadParameter(&'static str),
+    /// No signal with this id.
+    UnknownId,
+}
+
+impl fmt::Display for SignalError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            SignalError::Full => f.write_str("no room for another signal"),
+            SignalError::BadTarget => {
+                f.write_str("no such input or sensor channel (time and step cannot be faulted)")
+            }
+            SignalError::BadParameter(why) => f.write_str(why),
+            SignalError::UnknownId => f.write_str("no signal with this id"),
+        }
+    }
+}
+
+impl core::error::Error for SignalError {}
+
+/// One signal and what it remembers between samples.
+#[derive(Clone, Copy, Debug)]
+struct Slot<const D: usize> {
+    signal: Signal,
+    manual: bool,
+    /// Active in the last sample.
+    active: bool,
+    /// Value held by `StuckLast` and `Dropout(Hold)`.
+    held: f64,
+    /// Output and time of the last sample, once there is one.
+    last: Option<(f64, f64)>,
+    rng: Rng,
+    /// Delay line: the last `filled` inputs, the newest at `head`.
+    ring: [f64; D],
+    head: usize,
+    filled: usize,
+}
+
+impl<const D: usize> Slot<D> {
+    fn new(signal: Signal) -> Slot<D> {
+        let seed = match signal.effect {
+            Effect::Noise { seed, .. } => seed,
+            _ => 0,
+        };
+        Slot {
+            signal,
+            manual: false,
+            active: false,
+            held: 0.0,
+            last: None,
+            rng: Rng::new(seed),
+            ring: [0.0; D],
+            head: 0,
+            filled: 0,
+        }
+    }
+
+    fn holds(&self, time: f64) -> bool {
+        match self.signal.activation {
+            Activation::Window { start, end } => start <= time && time < end,
+            Activation::Manual => self.manual,
+        }
+    }
+
+    /// The signal's output for input `x` at `time`; updates its memory.
+    fn sample(&mut self, time: f64, x: f64) -> f64 {
+        let active = self.holds(time);
+        let rising = active && !self.active;
+        if let Effect::Delay(_) = self.signal.effect {
+            if D > 0 {
+                self.head = (self.head + 1) % D;
+                self.ring[self.head] = x;
+                self.filled = (self.filled + 1).min(D);
+            }
+        }
+        let y = if !active {
+            x
+        } else {
+            match self.signal.effect {
+                Effect::Replace(v) | Effect::StuckAt(v) => v,
+                Effect::Add(v) | Effect::Offset(v) => x + v,
+                Effect::Multiply(k) | Effect::Gain(k) => k * x,
+                Effect::StuckLast => {
+                    if rising {
+                        self.held = x;
+                    }
+                    self.held
+                }
+                Effect::Noise { std_dev, .. } => x + std_dev * self.rng.normal(),
+                Effect::Dropout(Dropout::Hold) => {
+                    if rising {
+                        self.held = self.last.map_or(x, |(y, _)| y);
+                    }
+                    self.held
+                }
+                Effect::Dropout(Dropout::Zero) => 0.0,
+                Effect::Dropout(Dropout::Nan) => f64::NAN,
+                Effect::Delay(n) => {
+                    // `filled ≥ 1` here; the oldest sample stands in until `n` exist.
+                    let back = (n as usize).min(self.filled.saturating_sub(1));
+                    let at = (self.head + D - back) % D.max(1);
+                    self.ring.get(at).copied().unwrap_or(x)
+                }
+                Effect::Quantize(q) => q * libm::round(x / q),
+                Effect::RateLimit(r) => match self.last {
+                    Some((y0, t0)) => {
+                        let step = r * (time - t0).max(0.0);
+                        y0 + (x - y0).clamp(-step, step)
+                    }
+                    None => x,
+                },
+            }
+        };
+        self.active = active;
+        self.last = Some((y, time));
+        y
+    }
+}
+
+/// Up to `N ≤ 64` overrides and faults, each with a delay line of `D`
+/// samples (a `Delay(n)` needs `n < D`; `D = 0` allows no delay). Memory:
+/// about `N · (8 D + 120)` bytes, all inline.
+#[derive(Clone, Debug)]
+pub struct SignalBench<const N: usize, const D: usize = 64> {
+    slots: [Option<Slot<D>>; N],
+    len: usize,
+}
+
+impl<const N: usize, const D: usize> Default for SignalBench<N, D> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl<const N: usize, const D: usize> SignalBench<N, D> {
+    const FITS_THE_ACTIVE_SET: () = assert!(N <= 64, "an ActiveSet has 64 bits");
+
+    /// An empty bench.
+    pub const fn new() -> Self {
+        #[allow(clippy::let_unit_value)]
+        let () = Self::FITS_THE_ACTIVE_SET;
+        SignalBench {
+            slots: [const { None }; N],
+            len: 0,
+        }
+    }
+
+    /// Number of signals.
+    pub const fn len(&self) -> usize {
+        self.len
+    }
+
+    /// No signals.
+    pub const fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// Add a signal after checking it; returns its id (its bit in `active()`).
+    pub fn add(&mut self, signal: Signal) -> Result<SignalId, SignalError> {
+        check(&signal, D)?;
+        let slot = self.slots.get_mut(self.len).ok_or(SignalError::Full)?;
+        *slot = Some(Slot::new(signal));
+        self.len += 1;
+        Ok(self.len - 1)
+    }
+
+    /// The signal `id`.
+    pub fn get(&self, id: SignalId) -> Option<&Signal> {
+        self.slots.get(id)?.as_ref().map(|s| &s.signal)
+    }
+
+    /// Switch a `Manual` signal on or off (from the next sample on). For a
+    /// windowed signal the flag is kept but has no effect.
+    pub fn set_active(&mut self, id: SignalId, on: bool) -> Result<(), SignalError> {
+        let slot = self
+            .slots
+            .get_mut(id)
+            .and_then(Option::as_mut)
+            .ok_or(SignalError::UnknownId)?;
+        slot.manual = on;
+        Ok(())
+    }
+
+    /// Forget every signal's memory (held values, delay lines, generators
+    /// back to their seeds, manual flags off), as at the start of a run.
+    pub fn reset(&mut self) {
+        for slot in self.slots.iter_mut().flatten() {
+            *slot = Slot::new(slot.signal);
+        }
+    }
+
+    /// The signals active in their last sample.
+    pub fn active(&self) -> ActiveSet {
+        let mut bits = 0u64;
+        for (i, slot) in self.slots.iter().enumerate() {
+            if slot.as_ref().is_some_and(|s| s.active) {
+                bits |= 1 << i;
+            }
+        }
+        ActiveSet(bits)
+    }
+
+    /// Apply the input signals to `input` for the step starting at `time`
+    /// [s]; call once per step, before `Plant::step`.
+    pub fn apply_input(&mut self, time: f64, input: &mut Input) {
+        let mut u = input.to_array();
+        for slot in self.slots.iter_mut().flatten() {
+            if let Target::Input(i) = slot.signal.target {
+                if let Some(x) = u.get_mut(i) {
+                    *x = slot.sample(time, *x);
+                }
+            }
+        }
+        *input = Input::from_array(u);
+    }
+
+    /// The sensor values a controller sees for the true output channel
+    /// values `truth` (in `Outputs::CHANNELS` order) of the sample at
+    /// `time` [s]; call once per step, after `Plant::step`.
+    pub fn apply_outputs(&mut self, time: f64, truth: &[f64; N_CHANNELS]) -> [f64; N_CHANNELS] {
+        let mut seen = *truth;
+        for slot in self.slots.iter_mut().flatten() {
+            if let Target::Output(i) = slot.signal.target {
+                if let Some(x) = seen.get_mut(i) {
+                    *x = slot.sample(time, *x);
+                }
+            }
+        }
+        seen
+    }
+}
+
+/// Check a signal for a bench with delay lines of `d` samples.
+pub fn check(signal: &Signal, d: usize) -> Result<(), SignalError> {
+    let bad = |why| Err(SignalError::BadParameter(why));
+    if !signal.target.is_valid() {
+        return Err(SignalError::BadTarget);
+    }
+    match signal.effect {
+        Effect::Replace(v)
+        | Effect::Add(v)
+        | Effect::Multiply(v)
+        | Effect::StuckAt(v)
+        | Effect::Offset(v)
+        | Effect::Gain(v)
+            if !v.is_finite() =>
+        {
+            return bad("the value must be finite");
+        }
+        Effect::Noise { std_dev, .. } if !(std_dev.is_finite() && std_dev >= 0.0) => {
+            return bad("the standard deviation must be finite and >= 0");
+        }
+        Effect::Quantize(q) if !(q.is_finite() && q > 0.0) => {
+            return bad("the quantisation step must be finite and > 0");
+        }
+        Effect::RateLimit(r) if !(r.is_finite() && r > 0.0) => {
+            return bad("the rate limit must be finite and > 0");
+        }
+        Effect::Delay(n) if n == 0 || n as usize >= d => {
+            return bad("the delay must be at least 1 and below the delay line length");
+        }
+        Effect::Dropout(Dropout::Nan) if matches!(signal.target, Target::Input(_)) => {
+            return bad("an input cannot drop out to NaN (the plant refuses it)");
+        }
+        _ => {}
+    }
+    if let Activation::Window { start, end } = signal.activation {
+        if !(start.is_finite() && end > start) {
+            return bad("the window needs a finite start before its end");
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests;
