@@ -11,7 +11,9 @@
 //!   crossing, the figures of merit of a sweep, progress);
 //! - `trace` and `record`: what a run keeps — a bounded trace for pictures
 //!   and CSV rows streamed to disk;
-//! - `output`: output folders whose files appear only when complete.
+//! - `output`: output folders whose files appear only when complete;
+//! - `testing`: tests with overrides, faults, events and checks, and their
+//!   verdicts (docs/testing.md).
 //!
 //! Nothing here draws, parses a command line or talks to other processes
 //! (those live in the `halfcar` binary and in `halfcar-hil`).
@@ -22,6 +24,7 @@ pub mod record;
 pub mod run;
 pub mod scenario;
 pub mod setup;
+pub mod testing;
 pub mod trace;
 
 pub use run::{run, Observer, RunStats};

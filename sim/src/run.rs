@@ -2,8 +2,10 @@
 //! watched by observers. It is the only such loop; `halfcar simulate`,
 //! `sweep`, the pictures' tests and the benchmarks all use it.
 //!
-//! Per step: the scenario's input at the current time and state, one
-//! `Plant::step`, then every observer in turn. Outputs are assembled only
+//! Per step: the scenario's input at the current time and state, handed to
+//! every observer's `input` (where a test applies its overrides and faults),
+//! one `Plant::step`, then every observer's `step` in turn; the run ends
+//! early when an observer says it is `done`. Outputs are assembled only
 //! when an observer reads them.
 
 use crate::scenario::Scenario;
@@ -24,6 +26,16 @@ pub trait Observer {
     }
     /// The plant after step `step` (1, 2, …), taken with `input`.
     fn step(&mut self, step: u64, plant: &AnyPlant, input: &Input) -> Result<()>;
+    /// Change the input of the step that starts at `time` [s] before the
+    /// plant takes it (a test's overrides and faults). By default: leave it.
+    fn input(&mut self, time: f64, input: &mut Input) -> Result<()> {
+        let _ = (time, input);
+        Ok(())
+    }
+    /// End the run after this step (a test's event asked for it).
+    fn done(&self) -> bool {
+        false
+    }
 }
 
 /// What the loop itself measured.
@@ -35,9 +47,9 @@ pub struct RunStats {
     pub wall_time: f64,
 }
 
-/// Drive `plant` through `scenario` (its `steps()`), calling `observers`
-/// after the start and after every step. A refused step ends the run with
-/// an error that says when.
+/// Drive `plant` through `scenario` (its `steps()`, fewer if an observer is
+/// `done`), calling `observers` after the start and after every step. A
+/// refused step ends the run with an error that says when.
 pub fn run(
     plant: &mut AnyPlant,
     model: &Model,
@@ -50,18 +62,26 @@ pub fn run(
     for o in observers.iter_mut() {
         o.start(plant, &input)?;
     }
+    let mut taken = 0;
     for i in 1..=steps {
-        let input = scenario.input(model, plant.time(), plant.state());
         let t0 = plant.time();
+        let mut input = scenario.input(model, t0, plant.state());
+        for o in observers.iter_mut() {
+            o.input(t0, &mut input)?;
+        }
         plant
             .step(&input)
             .map_err(|e| anyhow!("at t = {t0:.6} s: {e}"))?;
         for o in observers.iter_mut() {
             o.step(i, plant, &input)?;
         }
+        taken = i;
+        if observers.iter().any(|o| o.done()) {
+            break;
+        }
     }
     Ok(RunStats {
-        steps,
+        steps: taken,
         wall_time: start.elapsed().as_secs_f64(),
     })
 }

@@ -41,6 +41,20 @@ struct ScenarioFile {
     drive: DriveSection,
     #[serde(default = "flat")]
     road: RoadSection,
+    /// The test sections, read by `testing::Spec` (docs/testing.md); a
+    /// plain run ignores them.
+    #[serde(default, rename = "override")]
+    #[allow(dead_code)]
+    overrides: Option<toml::Value>,
+    #[serde(default, rename = "fault")]
+    #[allow(dead_code)]
+    faults: Option<toml::Value>,
+    #[serde(default, rename = "event")]
+    #[allow(dead_code)]
+    events: Option<toml::Value>,
+    #[serde(default, rename = "check")]
+    #[allow(dead_code)]
+    checks: Option<toml::Value>,
 }
 
 #[derive(Deserialize, Debug, Default, Clone, Copy)]

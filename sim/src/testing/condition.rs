@@ -1,0 +1,246 @@
+//! Conditions of events and `never` checks, and the operands of checks:
+//! `speed > 22.2`, `sliding_R`, `t >= 5 and faulted.wheel_speed_R < 1`.
+//!
+//! An operand is `t` (or `time`) [s], an output channel (its true value),
+//! `faulted.<channel>` (what the controller sees), `error.<channel>`
+//! (faulted − true) or `u.<input>` (the input the plant took in the step
+//! that produced the sample). A comparison is `operand op number` with `op`
+//! one of `>`, `>=`, `<`, `<=`, `==`, `!=`; a bare operand holds when it is
+//! non-zero (flags); `not operand` when it is zero; `and` joins terms.
+//! Comparisons with NaN are false.
+
+use halfcar_core::coords::{INPUT_NAMES, NU};
+use halfcar_core::{Outputs, N_CHANNELS};
+
+/// One sample of a test run, as conditions and checks read it.
+#[derive(Clone, Copy, Debug)]
+pub struct Sample {
+    /// Time [s].
+    pub time: f64,
+    /// True output channel values (`Outputs::CHANNELS` order).
+    pub truth: [f64; N_CHANNELS],
+    /// Faulted output channel values: what the controller sees.
+    pub seen: [f64; N_CHANNELS],
+    /// The input the plant took (`coords::INPUT_NAMES` order).
+    pub input: [f64; NU],
+}
+
+/// A number read from a sample.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Operand {
+    /// Time [s].
+    Time,
+    /// True value of a channel.
+    True(usize),
+    /// Faulted value of a channel.
+    Faulted(usize),
+    /// Faulted − true value of a channel.
+    Error(usize),
+    /// An input.
+    Input(usize),
+}
+
+impl Operand {
+    /// Parse a name; the error says why and suggests a close name.
+    pub fn parse(name: &str) -> Result<Operand, String> {
+        let name = name.trim();
+        if name == "t" || name == "time" {
+            return Ok(Operand::Time);
+        }
+        let channel =
+            |n: &str| Outputs::channel_index(n).ok_or_else(|| unknown(name, n, channel_names()));
+        if let Some(rest) = name.strip_prefix("faulted.") {
+            return channel(rest).map(Operand::Faulted);
+        }
+        if let Some(rest) = name.strip_prefix("error.") {
+            return channel(rest).map(Operand::Error);
+        }
+        if let Some(rest) = name.strip_prefix("u.") {
+            return INPUT_NAMES
+                .iter()
+                .position(|n| *n == rest)
+                .map(Operand::Input)
+                .ok_or_else(|| unknown(name, rest, INPUT_NAMES.to_vec()));
+        }
+        channel(name).map(Operand::True)
+    }
+
+    /// Its value in `s`.
+    pub fn value(&self, s: &Sample) -> f64 {
+        match *self {
+            Operand::Time => s.time,
+            Operand::True(i) => s.truth[i],
+            Operand::Faulted(i) => s.seen[i],
+            Operand::Error(i) => s.seen[i] - s.truth[i],
+            Operand::Input(i) => s.input[i],
+        }
+    }
+}
+
+fn channel_names() -> Vec<&'static str> {
+    Outputs::CHANNELS.iter().map(|c| c.name).collect()
+}
+
+fn unknown(full: &str, part: &str, names: Vec<&str>) -> String {
+    let close = names
+        .iter()
+        .map(|n| (strsim::jaro_winkler(part, n), *n))
+        .filter(|(score, _)| *score > 0.8)
+        .max_by(|a, b| a.0.total_cmp(&b.0));
+    match close {
+        Some((_, n)) => format!("unknown signal `{full}` (did you mean `{n}`?)"),
+        None => format!("unknown signal `{full}`"),
+    }
+}
+
+/// A comparison operator.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Op {
+    Gt,
+    Ge,
+    Lt,
+    Le,
+    Eq,
+    Ne,
+}
+
+/// One term: `operand op number`, a bare operand or `not operand`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Term {
+    operand: Operand,
+    op: Op,
+    value: f64,
+}
+
+/// Terms joined by `and`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Condition {
+    terms: Vec<Term>,
+}
+
+impl Condition {
+    /// Parse `text`; the error says what is wrong.
+    pub fn parse(text: &str) -> Result<Condition, String> {
+        let terms = text
+            .split(" and ")
+            .map(term)
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(Condition { terms })
+    }
+
+    /// Does it hold in `s`?
+    pub fn holds(&self, s: &Sample) -> bool {
+        self.terms.iter().all(|t| {
+            let x = t.operand.value(s);
+            match t.op {
+                Op::Gt => x > t.value,
+                Op::Ge => x >= t.value,
+                Op::Lt => x < t.value,
+                Op::Le => x <= t.value,
+                Op::Eq => x == t.value,
+                Op::Ne => x != t.value && !x.is_nan(),
+            }
+        })
+    }
+}
+
+fn term(text: &str) -> Result<Term, String> {
+    let text = text.trim();
+    if text.is_empty() {
+        return Err("empty condition".into());
+    }
+    // Two-character operators first, so `>=` is not read as `>`.
+    let ops = [
+        (">=", Op::Ge),
+        ("<=", Op::Le),
+        ("==", Op::Eq),
+        ("!=", Op::Ne),
+        (">", Op::Gt),
+        ("<", Op::Lt),
+    ];
+    for (sym, op) in ops {
+        if let Some((lhs, rhs)) = text.split_once(sym) {
+            let operand = Operand::parse(lhs)?;
+            let value: f64 = rhs.trim().parse().map_err(|_| {
+                format!(
+                    "`{}` in `{text}` is not a number (write `signal {sym} number`)",
+                    rhs.trim()
+                )
+            })?;
+            if !value.is_finite() {
+                return Err(format!("`{text}`: the number must be finite"));
+            }
+            return Ok(Term { operand, op, value });
+        }
+    }
+    if let Some(rest) = text.strip_prefix("not ") {
+        return Ok(Term {
+            operand: Operand::parse(rest)?,
+            op: Op::Eq,
+            value: 0.0,
+        });
+    }
+    Ok(Term {
+        operand: Operand::parse(text)?,
+        op: Op::Ne,
+        value: 0.0,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample() -> Sample {
+        let mut s = Sample {
+            time: 2.0,
+            truth: [0.0; N_CHANNELS],
+            seen: [0.0; N_CHANNELS],
+            input: [0.0; NU],
+        };
+        s.truth[2] = 23.0; // speed
+        s.truth[20] = 1.0; // sliding_R
+        s.truth[8] = 100.0;
+        s.seen[8] = 90.0; // wheel_speed_R faulted
+        s.input[1] = 300.0;
+        s
+    }
+
+    #[test]
+    fn conditions_read_time_true_faulted_error_and_input_values() {
+        let s = sample();
+        for (text, expected) in [
+            ("speed > 22.2", true),
+            ("speed<=22.2", false),
+            ("sliding_R", true),
+            ("not sliding_R", false),
+            ("sliding_F", false),
+            ("t >= 2", true),
+            ("time > 2", false),
+            ("faulted.wheel_speed_R == 90", true),
+            ("error.wheel_speed_R < -9.5", true),
+            ("u.T_R != 300", false),
+            ("speed > 20 and t < 3 and sliding_R", true),
+            ("speed > 20 and t > 3", false),
+        ] {
+            assert_eq!(
+                Condition::parse(text).unwrap().holds(&s),
+                expected,
+                "{text}"
+            );
+        }
+    }
+
+    #[test]
+    fn bad_conditions_say_why() {
+        let err = Condition::parse("sped > 3").unwrap_err();
+        assert!(err.contains("did you mean `speed`"), "{err}");
+        assert!(Condition::parse("speed > fast")
+            .unwrap_err()
+            .contains("not a number"));
+        assert!(Condition::parse("u.T_X > 1")
+            .unwrap_err()
+            .contains("unknown signal"));
+        assert!(Condition::parse("speed > 1 and ").is_err());
+    }
+}

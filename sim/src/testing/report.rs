@@ -1,0 +1,92 @@
+//! JUnit XML of test outcomes (the format CI servers read): one
+//! `testsuite` per test file, one `testcase` per check, a `failure` with
+//! the measured value for a failed check, an `error` for a run that did
+//! not complete.
+
+use super::runner::Outcome;
+use std::fmt::Write;
+
+/// Escape text for XML attributes and content.
+fn esc(s: &str) -> String {
+    let mut out = String::with_capacity(s.len());
+    for c in s.chars() {
+        match c {
+            '&' => out.push_str("&amp;"),
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '"' => out.push_str("&quot;"),
+            '\'' => out.push_str("&apos;"),
+            c if (c as u32) < 0x20 && !matches!(c, '\n' | '\t' | '\r') => {}
+            c => out.push(c),
+        }
+    }
+    out
+}
+
+/// A number for reports: shortest round-trip form, `-` for none.
+pub fn number(v: Option<f64>) -> String {
+    v.map_or_else(|| "-".into(), |v| format!("{v}"))
+}
+
+/// The JUnit XML document of `outcomes`.
+pub fn junit(outcomes: &[Outcome]) -> String {
+    let count = |f: &dyn Fn(&Outcome) -> usize| outcomes.iter().map(f).sum::<usize>();
+    let tests = count(&|o| o.verdicts.len().max(usize::from(o.error.is_some())));
+    let failures = count(&|o| o.verdicts.iter().filter(|v| !v.passed).count());
+    let errors = count(&|o| usize::from(o.error.is_some()));
+    let mut x = String::from("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
+    let _ = writeln!(
+        x,
+        "<testsuites name=\"halfcar test\" tests=\"{tests}\" failures=\"{failures}\" errors=\"{errors}\">"
+    );
+    for o in outcomes {
+        let name = esc(&o.name);
+        let _ = writeln!(
+            x,
+            "  <testsuite name=\"{name}\" tests=\"{}\" failures=\"{}\" errors=\"{}\" time=\"{:.3}\">",
+            o.verdicts.len().max(usize::from(o.error.is_some())),
+            o.verdicts.iter().filter(|v| !v.passed).count(),
+            usize::from(o.error.is_some()),
+            o.wall_time
+        );
+        if let Some(e) = &o.error {
+            let _ = writeln!(
+                x,
+                "    <testcase classname=\"{name}\" name=\"run\">\n      <error message=\"{}\"/>\n    </testcase>",
+                esc(e)
+            );
+        }
+        for v in &o.verdicts {
+            let _ = write!(
+                x,
+                "    <testcase classname=\"{name}\" name=\"{}\">",
+                esc(&v.name)
+            );
+            if v.passed {
+                x.push_str("</testcase>\n");
+            } else {
+                let _ = writeln!(
+                    x,
+                    "\n      <failure message=\"{}: measured {} at t = {} s ({})\" type=\"check\"/>\n    </testcase>",
+                    esc(&v.expect),
+                    number(v.measured),
+                    number(v.at),
+                    esc(&v.note)
+                );
+            }
+        }
+        let mut out = String::new();
+        for (e, t) in &o.fired {
+            let _ = writeln!(out, "event {e} fired at t = {t} s");
+        }
+        for m in &o.marks {
+            let _ = writeln!(out, "mark at t = {} s ({}): {}", m.time, m.event, m.text);
+        }
+        if !out.is_empty() {
+            let _ = writeln!(x, "    <system-out>{}</system-out>", esc(&out));
+        }
+        x.push_str("  </testsuite>\n");
+    }
+    x.push_str("</testsuites>\n");
+    x
+}
