@@ -35,6 +35,8 @@ pub enum Command {
     Modes(commands::modes::Args),
     /// Frequency response (magnitude, phase) of the linearized model to road or torque input.
     Frf(commands::frf::Args),
+    /// Run test files (scenarios with faults, events and checks) offline: verdicts, JUnit XML, exit 1 on a failed check.
+    Test(commands::test::Args),
 }
 
 /// Parse the arguments, run the command, map errors to a message and exit code 1.
@@ -52,6 +54,7 @@ pub(crate) fn main() -> ExitCode {
         Command::Frf(args) => commands::frf::run(args),
         Command::Run(args) => commands::run::run(args),
         Command::Client(args) => commands::client::run(args),
+        Command::Test(args) => commands::test::run(args),
     };
     match result {
         Ok(code) => code,

@@ -11,3 +11,4 @@ pub mod params;
 pub mod run;
 pub mod simulate;
 pub mod sweep;
+pub mod test;

@@ -121,6 +121,9 @@ pub struct TestSignal {
     pub signal: Signal,
     /// How it is switched.
     pub control: Control,
+    /// Switched by events and on from the start (an always-on signal that
+    /// an event's `stop` names, and no event's `start`).
+    pub on_at_start: bool,
 }
 
 /// One event.
@@ -256,6 +259,7 @@ fn build(file: Sections) -> Result<Spec> {
                 name: format!("{}.set.{input}", e.name),
                 signal,
                 control: Control::Events,
+                on_at_start: false,
             });
         }
     }
@@ -282,6 +286,7 @@ fn build(file: Sections) -> Result<Spec> {
             name: e.name.clone(),
             signal,
             control,
+            on_at_start: false,
         });
         starts_by_signal.push(start.into_iter().collect());
         stops_by_signal.push(stop.into_iter().collect());
@@ -324,6 +329,8 @@ fn build(file: Sections) -> Result<Spec> {
                             ));
                         }
                         signals[j].signal.activation = Activation::Manual;
+                        // Always on until now: stays on at the start unless an event starts it.
+                        signals[j].on_at_start = true;
                     } else if let Control::While(_) = signals[j].control {
                         return Err(key(
                             at(field),
@@ -371,6 +378,12 @@ fn build(file: Sections) -> Result<Spec> {
             mark: e.mark.clone(),
             stop_run: e.stop_run,
         });
+    }
+
+    for (j, s) in signals.iter_mut().enumerate() {
+        if events.iter().any(|e: &Event| e.start.contains(&j)) {
+            s.on_at_start = false;
+        }
     }
 
     // Checks.
@@ -521,13 +534,15 @@ fn signal_entry(
     find_event: &dyn Fn(String, &str) -> Result<usize>,
 ) -> Result<Found> {
     let target = Target::by_name(&e.signal).ok_or_else(|| {
-        key(
-            at("signal"),
-            format!(
-                "`{}` is no input (u.T_F, u.T_R, …) or sensor channel (time and step cannot be faulted)",
+        // The operands' parser knows the names and suggests a close one.
+        let why = match Operand::parse(&e.signal) {
+            Err(unknown) => unknown,
+            Ok(_) => format!(
+                "`{}` is not an input (u.T_F, u.T_R, …) or a sensor channel (time and step cannot be faulted)",
                 e.signal
             ),
-        )
+        };
+        key(at("signal"), why)
     })?;
     let kinds: &[&str] = if section == "override" {
         &["replace", "add", "multiply"]

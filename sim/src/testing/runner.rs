@@ -127,9 +127,10 @@ impl<'a> TestRun<'a> {
     pub fn new(spec: &'a Spec, csv: Option<&Path>) -> Result<TestRun<'a>> {
         let mut bench = Box::new(SignalBench::new());
         for s in &spec.signals {
-            bench
+            let id = bench
                 .add(s.signal)
                 .map_err(|e| anyhow::anyhow!("signal `{}`: {e}", s.name))?;
+            bench.set_active(id, s.on_at_start)?;
         }
         let mut faulted: Vec<usize> = spec
             .signals
