@@ -275,24 +275,19 @@ fn events_set_inputs_switch_signals_while_they_hold_and_stop_the_run() {
     let first_frozen = t.iter().position(|&x| x > 0.1 + 1e-9).unwrap();
     let travel = &cols["travel_R"];
     let seen = &cols["faulted.travel_R"];
-    for k in first_frozen..first_frozen + 100 {
-        assert_eq!(
-            seen[k], travel[first_frozen],
-            "stuck at the activation instant"
-        );
+    for v in &seen[first_frozen..first_frozen + 100] {
+        assert_eq!(*v, travel[first_frozen], "stuck at the activation instant");
     }
 }
 
 #[test]
 fn a_noisy_sensor_has_its_standard_deviation_and_the_same_seed_the_same_run() {
-    let text = format!(
-        "duration = 4.0\n[drive]\nkind = \"constant\"\ntorque = [0.0, 300.0]\n\
+    let text = "duration = 4.0\n[drive]\nkind = \"constant\"\ntorque = [0.0, 300.0]\n\
          [[fault]]\nname = \"noisy\"\nsignal = \"accel_x\"\nkind = \"noise\"\nstd_dev = 0.5\nseed = 11\n\
          [[fault]]\nname = \"late\"\nsignal = \"pitch_rate\"\nkind = \"delay\"\nsteps = 20\n\
-         [[fault]]\nname = \"coarse\"\nsignal = \"speed\"\nkind = \"quantize\"\nstep = 0.1\n"
-    );
-    let (_, a) = run_text("noise-a", &text);
-    let (_, b) = run_text("noise-b", &text);
+         [[fault]]\nname = \"coarse\"\nsignal = \"speed\"\nkind = \"quantize\"\nstep = 0.1\n";
+    let (_, a) = run_text("noise-a", text);
+    let (_, b) = run_text("noise-b", text);
     let err: Vec<f64> = a["faulted.accel_x"]
         .iter()
         .zip(&a["accel_x"])
