@@ -691,3 +691,38 @@ fn signal_entry(
     })?;
     Ok((signal, control, start, stop))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Scenario;
+
+    const TEST: &str = "duration = 1.0\n[drive]\nkind = \"constant\"\ntorque = [0.0, 300.0]\n\
+        [[fault]]\nname = \"f\"\nsignal = \"wheel_speed_R\"\nkind = \"gain\"\nvalue = 0.5\n\
+        [[override]]\nname = \"o\"\nsignal = \"u.T_R\"\nkind = \"multiply\"\nvalue = 0.5\nstart = \"go\"\n\
+        [[event]]\nname = \"go\"\nwhen = \"speed > 1\"\nset = { T_F = 10.0 }\n\
+        [[check]]\nname = \"c\"\nkind = \"max\"\nsignal = \"faulted.wheel_speed_R\"\nfrom = \"go\"\nmax = 100.0\n";
+
+    #[test]
+    fn a_plain_scenario_reads_a_test_file_and_ignores_its_sections() {
+        let plain = "duration = 1.0\n[drive]\nkind = \"constant\"\ntorque = [0.0, 300.0]\n";
+        assert_eq!(
+            Scenario::from_toml(TEST, "x").unwrap(),
+            Scenario::from_toml(plain, "x").unwrap()
+        );
+        assert!(Spec::from_toml(plain).unwrap().is_empty());
+    }
+
+    #[test]
+    fn signals_act_in_the_order_sets_overrides_faults_and_events_start_theirs() {
+        let spec = Spec::from_toml(TEST).unwrap();
+        let names: Vec<_> = spec.signals.iter().map(|s| s.name.as_str()).collect();
+        assert_eq!(names, ["go.set.T_F", "o", "f"]);
+        assert_eq!(spec.signals[2].control, Control::Window);
+        assert_eq!(spec.signals[1].control, Control::Events);
+        assert_eq!(spec.signals[1].signal.activation, Activation::Manual);
+        assert_eq!(spec.events[0].start, [0, 1]);
+        assert_eq!(spec.checks[0].from, Some(Instant::Event(0)));
+        assert_eq!(spec.checks[0].text, "max(faulted.wheel_speed_R) <= 100");
+    }
+}
