@@ -42,6 +42,7 @@ pub mod params;
 pub mod plant;
 pub mod record;
 pub mod road;
+pub mod signals;
 pub mod simulator;
 pub mod state;
 

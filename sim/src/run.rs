@@ -2,14 +2,16 @@
 //! watched by observers. It is the only such loop; `halfcar simulate`,
 //! `sweep`, the pictures' tests and the benchmarks all use it.
 //!
-//! Per step: the drive torque at the current time; the nonlinear plant
-//! samples the scenario's road at every integrator stage under each tire
-//! (`Simulator::step_on_road`), the linear plant, whose road is an input,
-//! takes it under the tires at the start of the step and holds it. Then
-//! every observer sees the plant and the input of the new instant (the
-//! torque of the step and the road under the tires at the new state, for
-//! the nonlinear plant). Outputs are assembled only when an observer reads
-//! them.
+//! Per step: the scenario's input at the current time and state is handed
+//! to every observer's `input` (where a test applies its overrides and
+//! faults); then the nonlinear plant samples the scenario's road at every
+//! integrator stage under each tire (`Simulator::step_on_road`) with the
+//! torques that came out, unless an observer changed the road channels, in
+//! which case those are held over the step like a client's; the linear
+//! plant, whose road is an input, holds the road under the tires at the
+//! start of the step. Then every observer's `step` sees the plant and the
+//! input of the new instant; the run ends early when an observer says it
+//! is `done`. Outputs are assembled only when an observer reads them.
 
 use crate::scenario::Scenario;
 use anyhow::{anyhow, Result};
@@ -29,6 +31,16 @@ pub trait Observer {
     }
     /// The plant after step `step` (1, 2, …), taken with `input`.
     fn step(&mut self, step: u64, plant: &AnyPlant, input: &Input) -> Result<()>;
+    /// Change the input of the step that starts at `time` [s] before the
+    /// plant takes it (a test's overrides and faults). By default: leave it.
+    fn input(&mut self, time: f64, input: &mut Input) -> Result<()> {
+        let _ = (time, input);
+        Ok(())
+    }
+    /// End the run after this step (a test's event asked for it).
+    fn done(&self) -> bool {
+        false
+    }
 }
 
 /// What the loop itself measured.
@@ -40,9 +52,9 @@ pub struct RunStats {
     pub wall_time: f64,
 }
 
-/// Drive `plant` through `scenario` (its `steps()`), calling `observers`
-/// after the start and after every step. A refused step ends the run with
-/// an error that says when.
+/// Drive `plant` through `scenario` (its `steps()`, fewer if an observer is
+/// `done`), calling `observers` after the start and after every step. A
+/// refused step ends the run with an error that says when.
 pub fn run(
     plant: &mut AnyPlant,
     model: &Model,
@@ -55,15 +67,21 @@ pub fn run(
     for o in observers.iter_mut() {
         o.start(plant, &input)?;
     }
+    let mut taken = 0;
     for i in 1..=steps {
         let t0 = plant.time();
-        let input = step(plant, model, scenario).map_err(|e| anyhow!("at t = {t0:.6} s: {e}"))?;
+        let input = step(plant, model, scenario, observers)
+            .map_err(|e| anyhow!("at t = {t0:.6} s: {e}"))?;
         for o in observers.iter_mut() {
             o.step(i, plant, &input)?;
         }
+        taken = i;
+        if observers.iter().any(|o| o.done()) {
+            break;
+        }
     }
     Ok(RunStats {
-        steps,
+        steps: taken,
         wall_time: start.elapsed().as_secs_f64(),
     })
 }
@@ -74,15 +92,29 @@ fn step(
     plant: &mut AnyPlant,
     model: &Model,
     scenario: &Scenario,
-) -> Result<Input, halfcar_core::StepError> {
-    let torque = scenario.drive.torque(plant.time());
+    observers: &mut [&mut dyn Observer],
+) -> Result<Input> {
+    let t0 = plant.time();
+    // The road under the tires now: the nonlinear plant already holds it
+    // (the input of its last instant), the linear one needs the kinematics.
+    let base = match plant {
+        AnyPlant::Nonlinear(sim) => Input {
+            torque: scenario.drive.torque(t0),
+            ..*sim.input()
+        },
+        AnyPlant::Linear(_) => scenario.input(model, t0, plant.state()),
+    };
+    let mut input = base;
+    for o in observers.iter_mut() {
+        o.input(t0, &mut input)?;
+    }
+    let road_held = input.road_height != base.road_height || input.road_rate != base.road_rate;
     match plant {
-        AnyPlant::Nonlinear(sim) => {
-            sim.step_on_road(torque, &scenario.road)?;
+        AnyPlant::Nonlinear(sim) if !road_held => {
+            sim.step_on_road(input.torque, &scenario.road)?;
             Ok(*sim.input())
         }
-        AnyPlant::Linear(_) => {
-            let input = scenario.input(model, plant.time(), plant.state());
+        _ => {
             plant.step(&input)?;
             Ok(input)
         }
