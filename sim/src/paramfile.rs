@@ -22,33 +22,82 @@ pub fn apply_toml(params: &Params, text: &str) -> Result<Params, String> {
     let table: toml::Table = text
         .parse()
         .map_err(|e: toml::de::Error| e.to_string().trim_end().to_string())?;
+    if let Some(hint) = looks_like_a_scenario(&table) {
+        return Err(hint);
+    }
     let mut out = *params;
     for (key, value) in &table {
         let fail = |reason: String| format!("key `{key}`: {reason}");
         if key == "wings" {
-            out.wings = value
-                .as_bool()
-                .ok_or_else(|| fail("must be true or false".into()))?;
+            out.wings = value.as_bool().ok_or_else(|| {
+                fail(format!(
+                    "must be true or false, not {}",
+                    with_article(value.type_str())
+                ))
+            })?;
             continue;
+        }
+        // An unknown key is unknown whatever its value.
+        if out.get(key).is_none() {
+            return Err(fail(unknown_reason(key)));
         }
         let number = match value {
             toml::Value::Float(v) => *v,
             toml::Value::Integer(v) => *v as f64,
             other => {
                 return Err(fail(format!(
-                    "must be a number, not a {}",
-                    other.type_str()
+                    "must be a number, not {}",
+                    with_article(other.type_str())
                 )))
             }
         };
-        if out.get(key).is_none() {
-            return Err(fail(unknown_reason(key)));
-        }
         out.set(key, number).map_err(|e| fail(e.reason.into()))?;
     }
     out.validate()
         .map_err(|e| format!("key `{}`: {}", e.field, e.reason))?;
     Ok(out)
+}
+
+/// "a string", "an array", "an integer": a TOML type name with its article.
+pub fn with_article(type_str: &str) -> String {
+    let vowel = type_str.starts_with(['a', 'e', 'i', 'o', 'u']);
+    format!("{} {type_str}", if vowel { "an" } else { "a" })
+}
+
+/// Keys that only a scenario file has.
+const SCENARIO_KEYS: [&str; 6] = ["duration", "drive", "road", "initial", "integrator", "dt"];
+
+/// A hint when a scenario file was given where a parameter file belongs.
+fn looks_like_a_scenario(table: &toml::Table) -> Option<String> {
+    let found: Vec<&str> = SCENARIO_KEYS
+        .iter()
+        .copied()
+        .filter(|k| table.contains_key(*k))
+        .collect();
+    (found.iter().any(|k| ["duration", "drive"].contains(k))).then(|| {
+        format!(
+            "this looks like a scenario file (it has {}), not a parameter file; use --scenario",
+            found
+                .iter()
+                .map(|k| format!("`{k}`"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        )
+    })
+}
+
+/// True if most top-level keys of `text` are parameter names: a parameter
+/// file given where a scenario belongs.
+pub fn looks_like_params(text: &str) -> bool {
+    let Ok(table) = text.parse::<toml::Table>() else {
+        return false;
+    };
+    let params = Params::default();
+    let known = table
+        .keys()
+        .filter(|k| params.get(k).is_some() || *k == "wings")
+        .count();
+    !table.contains_key("drive") && known > 0 && known * 2 >= table.len()
 }
 
 /// "unknown parameter", with the closest names if any is close.
@@ -67,7 +116,8 @@ pub fn unknown_reason(key: &str) -> String {
 /// The parameter names closest to `key` (ties all given), if plausibly a typo.
 pub fn closest_names(key: &str) -> Vec<&'static str> {
     let names = || Params::FIELDS.iter().map(|f| f.name).chain(["wings"]);
-    let distance = |name: &str| strsim::damerau_levenshtein(key, name);
+    let key = key.to_lowercase();
+    let distance = |name: &str| strsim::damerau_levenshtein(&key, &name.to_lowercase());
     let Some(best) = names().map(distance).min() else {
         return Vec::new();
     };
@@ -162,9 +212,33 @@ mod tests {
             err("m_f = \"heavy\""),
             "key `m_f`: must be a number, not a string"
         );
-        assert_eq!(err("wings = 1"), "key `wings`: must be true or false");
-        assert!(err("[car]\nm_f = 1.0").starts_with("key `car`: must be a number"));
+        assert_eq!(
+            err("wings = 1"),
+            "key `wings`: must be true or false, not an integer"
+        );
+        assert!(err("[car]\nm_f = 1.0").starts_with("key `car`: unknown parameter"));
+        assert_eq!(
+            err("colour = \"red\""),
+            "key `colour`: unknown parameter (`halfcar params` lists them all)"
+        );
+        assert_eq!(
+            err("m_f = [1.0]"),
+            "key `m_f`: must be a number, not an array"
+        );
+        assert_eq!(
+            err("M_F = 1.0"),
+            "key `M_F`: unknown parameter (did you mean `m_f`?)"
+        );
         assert!(err("zzzzzzzzzzzz = 1.0").contains("`halfcar params` lists them all"));
         assert!(err("m_f = ").contains("line 1"));
+    }
+
+    #[test]
+    fn a_scenario_given_as_parameters_gets_a_hint_and_the_reverse_is_told() {
+        let scenario = "duration = 2.0\n[drive]\nkind = \"constant\"\ntorque = [0.0, 300.0]\n";
+        let err = apply_toml(&Params::default(), scenario).unwrap_err();
+        assert!(err.contains("scenario file") && err.contains("--scenario"), "{err}");
+        assert!(looks_like_params("m_f = 120.0\nk_s_r = 1600.0\nwings = true\n"));
+        assert!(!looks_like_params(scenario));
     }
 }

@@ -51,32 +51,64 @@ enum ModelName {
     Linear,
 }
 
-// Variants without fields are written `V {}`: serde ignores unknown keys
-// beside the tag of a unit variant even with `deny_unknown_fields`.
+// The `kind` tables are internally tagged enums of plain structs. serde
+// reads a tagged table as a whole, so an error inside one points at the
+// table; on such an error `shape_error` reads the table again as its
+// variant's struct alone, which points at the key. Each struct has an
+// ignored `kind` for that second reading.
+
 #[derive(Deserialize, Debug)]
-#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
+#[serde(tag = "kind", rename_all = "lowercase")]
 enum InitialSection {
     /// The static equilibrium.
-    Equilibrium {},
+    Equilibrium(#[allow(dead_code)] NoKeys),
     /// Given coordinates and velocities.
-    State {
-        q: [f64; NQ],
-        #[serde(default)]
-        qd: Option<[f64; NQ]>,
-    },
+    State(StateInitial),
+}
+
+/// A variant without keys (only `kind`).
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+struct NoKeys {
+    #[serde(default, rename = "kind")]
+    _kind: Option<String>,
 }
 
 #[derive(Deserialize, Debug)]
-#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
+#[serde(deny_unknown_fields)]
+struct StateInitial {
+    #[serde(default, rename = "kind")]
+    _kind: Option<String>,
+    q: [f64; NQ],
+    #[serde(default)]
+    qd: Option<[f64; NQ]>,
+}
+
+#[derive(Deserialize, Debug)]
+#[serde(tag = "kind", rename_all = "lowercase")]
 enum DriveSection {
     /// `torque = [T_F, T_R]` [N·m].
-    Constant { torque: [f64; 2] },
+    Constant(ConstantDrive),
     /// `rows = [[t, T_F, T_R], …]`, `mode = "linear" | "steps"`.
-    Table {
-        #[serde(default)]
-        mode: ModeName,
-        rows: Vec<[f64; 3]>,
-    },
+    Table(TableDrive),
+}
+
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+struct ConstantDrive {
+    #[serde(default, rename = "kind")]
+    _kind: Option<String>,
+    torque: [f64; 2],
+}
+
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+struct TableDrive {
+    #[serde(default, rename = "kind")]
+    _kind: Option<String>,
+    #[serde(default)]
+    mode: ModeName,
+    rows: Vec<[f64; 3]>,
 }
 
 #[derive(Deserialize, Debug, Default, Clone, Copy)]
@@ -88,41 +120,134 @@ enum ModeName {
 }
 
 #[derive(Deserialize, Debug)]
-#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
+#[serde(tag = "kind", rename_all = "lowercase")]
 enum RoadSection {
-    Flat {},
-    Bump {
-        height: f64,
-        length: f64,
-        position: f64,
-    },
-    Sinusoid {
-        amplitude: f64,
-        wavelength: f64,
-        #[serde(default = "default_start")]
-        start: f64,
-    },
-    Table {
-        points: Vec<[f64; 2]>,
-    },
-    Iso8608 {
-        class: String,
-        seed: u64,
-        start: Option<f64>,
-        fade: Option<f64>,
-        length: Option<f64>,
-        n_min: Option<f64>,
-        n_max: Option<f64>,
-        dx: Option<f64>,
-    },
+    Flat(#[allow(dead_code)] NoKeys),
+    Bump(BumpRoad),
+    Sinusoid(SinusoidRoad),
+    Table(TableRoad),
+    Iso8608(Iso8608Road),
+}
+
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+struct BumpRoad {
+    #[serde(default, rename = "kind")]
+    _kind: Option<String>,
+    height: f64,
+    length: f64,
+    position: f64,
+}
+
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+struct SinusoidRoad {
+    #[serde(default, rename = "kind")]
+    _kind: Option<String>,
+    amplitude: f64,
+    wavelength: f64,
+    #[serde(default = "default_start")]
+    start: f64,
+}
+
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+struct TableRoad {
+    #[serde(default, rename = "kind")]
+    _kind: Option<String>,
+    points: Vec<[f64; 2]>,
+}
+
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+struct Iso8608Road {
+    #[serde(default, rename = "kind")]
+    _kind: Option<String>,
+    class: String,
+    seed: u64,
+    start: Option<f64>,
+    fade: Option<f64>,
+    length: Option<f64>,
+    n_min: Option<f64>,
+    n_max: Option<f64>,
+    dx: Option<f64>,
+}
+
+#[derive(Deserialize)]
+struct InitialProbe<T> {
+    #[serde(rename = "initial")]
+    _table: T,
+}
+
+#[derive(Deserialize)]
+struct DriveProbe<T> {
+    #[serde(rename = "drive")]
+    _table: T,
+}
+
+#[derive(Deserialize)]
+struct RoadProbe<T> {
+    #[serde(rename = "road")]
+    _table: T,
+}
+
+/// The error inside a `kind` table, read as its variant alone so that it
+/// points at the key (see above); `None` if every table reads.
+fn shape_error(text: &str) -> Option<String> {
+    use serde::de::DeserializeOwned;
+    fn probe<P: DeserializeOwned>(text: &str, table: &str, kind: &str) -> Option<String> {
+        toml::from_str::<P>(text).err().map(|e| {
+            format!(
+                "in [{table}] (kind = \"{kind}\"): {}",
+                e.to_string().trim_end()
+            )
+        })
+    }
+    let doc: toml::Table = text.parse().ok()?;
+    let kind = |table: &str| -> Option<String> {
+        doc.get(table)?
+            .as_table()?
+            .get("kind")?
+            .as_str()
+            .map(str::to_string)
+    };
+    if let Some(k) = kind("initial") {
+        let e = match k.as_str() {
+            "equilibrium" => probe::<InitialProbe<NoKeys>>(text, "initial", &k),
+            "state" => probe::<InitialProbe<StateInitial>>(text, "initial", &k),
+            _ => None,
+        };
+        if e.is_some() {
+            return e;
+        }
+    }
+    if let Some(k) = kind("drive") {
+        let e = match k.as_str() {
+            "constant" => probe::<DriveProbe<ConstantDrive>>(text, "drive", &k),
+            "table" => probe::<DriveProbe<TableDrive>>(text, "drive", &k),
+            _ => None,
+        };
+        if e.is_some() {
+            return e;
+        }
+    }
+    let k = kind("road")?;
+    match k.as_str() {
+        "flat" => probe::<RoadProbe<NoKeys>>(text, "road", &k),
+        "bump" => probe::<RoadProbe<BumpRoad>>(text, "road", &k),
+        "sinusoid" => probe::<RoadProbe<SinusoidRoad>>(text, "road", &k),
+        "table" => probe::<RoadProbe<TableRoad>>(text, "road", &k),
+        "iso8608" => probe::<RoadProbe<Iso8608Road>>(text, "road", &k),
+        _ => None,
+    }
 }
 
 fn equilibrium() -> InitialSection {
-    InitialSection::Equilibrium {}
+    InitialSection::Equilibrium(NoKeys { _kind: None })
 }
 
 fn flat() -> RoadSection {
-    RoadSection::Flat {}
+    RoadSection::Flat(NoKeys { _kind: None })
 }
 
 fn default_start() -> f64 {
@@ -152,8 +277,16 @@ impl Scenario {
     /// Parse scenario TOML; `default_name` names it if the text does not.
     /// A `params` path is returned as written (relative paths unresolved).
     pub fn from_toml(text: &str, default_name: &str) -> Result<Scenario> {
-        let file: ScenarioFile =
-            toml::from_str(text).map_err(|e| anyhow!("{}", e.to_string().trim_end()))?;
+        let file: ScenarioFile = toml::from_str(text).map_err(|e| {
+            let msg = e.to_string().trim_end().to_string();
+            if crate::paramfile::looks_like_params(text) {
+                anyhow!("this looks like a parameter file, not a scenario file; use --params\n{msg}")
+            } else if let Some(inner) = shape_error(text) {
+                anyhow!("{}", with_suggestion(&inner))
+            } else {
+                anyhow!("{}", with_suggestion(&msg))
+            }
+        })?;
         let key = |k: &str, reason: String| anyhow!("key `{k}`: {reason}");
         if !(file.duration.is_finite() && file.duration > 0.0) {
             return Err(key(
@@ -179,9 +312,16 @@ impl Scenario {
             };
             key(k, e.to_string())
         })?;
+        let steps_key = if file.dt.is_some() { "dt" } else { "duration" };
+        let bounded = Scenario {
+            duration: file.duration,
+            step,
+            ..Scenario::standing_start()
+        };
+        bounded.check_steps().map_err(|e| key(steps_key, e))?;
         let initial = match file.initial {
-            InitialSection::Equilibrium {} => Initial::Equilibrium,
-            InitialSection::State { q, qd } => {
+            InitialSection::Equilibrium(_) => Initial::Equilibrium,
+            InitialSection::State(StateInitial { q, qd, .. }) => {
                 let qd = qd.unwrap_or([0.0; NQ]);
                 if q.iter().chain(&qd).any(|v| !v.is_finite()) {
                     return Err(key("initial", "`q` and `qd` must be finite".into()));
@@ -190,13 +330,13 @@ impl Scenario {
             }
         };
         let drive = match file.drive {
-            DriveSection::Constant { torque } => {
+            DriveSection::Constant(ConstantDrive { torque, .. }) => {
                 if torque.iter().any(|t| !t.is_finite()) {
                     return Err(key("drive.torque", "must be finite".into()));
                 }
                 Drive::Constant(torque)
             }
-            DriveSection::Table { mode, rows } => {
+            DriveSection::Table(TableDrive { mode, rows, .. }) => {
                 let mode = match mode {
                     ModeName::Linear => TableMode::Linear,
                     ModeName::Steps => TableMode::Steps,
@@ -212,13 +352,16 @@ impl Scenario {
             }
         };
         let limit = step.limits.max_torque;
-        if drive.max_abs_torque() > limit {
+        let worst = drive.max_abs_torque();
+        if worst > limit {
             return Err(key(
                 "drive",
-                format!("a torque exceeds the input limit of {limit} N·m"),
+                format!("torque {worst} N·m exceeds the input limit of {limit} N·m"),
             ));
         }
         let road = road_from(file.road).map_err(|e| key("road", e))?;
+        road.check_height(step.limits.max_road_height)
+            .map_err(|e| key("road", e))?;
         Ok(Scenario {
             name: file.name.unwrap_or_else(|| default_name.to_string()),
             duration: file.duration,
@@ -236,6 +379,36 @@ impl Scenario {
     }
 }
 
+/// A serde "unknown field `x`, expected one of `a`, `b`" (or "unknown
+/// variant") message with the nearest expected name added.
+fn with_suggestion(msg: &str) -> String {
+    let Some(at) = msg.find("unknown field `").or_else(|| msg.find("unknown variant `")) else {
+        return msg.to_string();
+    };
+    let rest = &msg[at..];
+    let Some(name) = rest.split('`').nth(1) else {
+        return msg.to_string();
+    };
+    let expected: Vec<&str> = rest
+        .split_once("expected")
+        .map(|(_, list)| list.lines().next().unwrap_or(""))
+        .unwrap_or("")
+        .split('`')
+        .skip(1)
+        .step_by(2)
+        .collect();
+    let best = expected
+        .iter()
+        .map(|e| (strsim::damerau_levenshtein(name, e), *e))
+        .min();
+    match best {
+        Some((d, e)) if d <= 2.max(e.len() / 3) => {
+            format!("{msg}\n(unknown key `{name}`: did you mean `{e}`?)")
+        }
+        _ => msg.to_string(),
+    }
+}
+
 /// An integrator by name, or an error listing the names.
 pub fn integrator_from_name(name: &str) -> std::result::Result<Integrator, String> {
     Integrator::from_name(name).ok_or_else(|| {
@@ -249,27 +422,29 @@ pub fn integrator_from_name(name: &str) -> std::result::Result<Integrator, Strin
 
 fn road_from(section: RoadSection) -> std::result::Result<Road, String> {
     let road = match section {
-        RoadSection::Flat {} => Road::Flat,
-        RoadSection::Bump {
+        RoadSection::Flat(_) => Road::Flat,
+        RoadSection::Bump(BumpRoad {
             height,
             length,
             position,
-        } => Road::Bump {
+            ..
+        }) => Road::Bump {
             height,
             length,
             position,
         },
-        RoadSection::Sinusoid {
+        RoadSection::Sinusoid(SinusoidRoad {
             amplitude,
             wavelength,
             start,
-        } => Road::Sinusoid {
+            ..
+        }) => Road::Sinusoid {
             amplitude,
             wavelength,
             start,
         },
-        RoadSection::Table { points } => Road::Table(RoadTable::new(&points)?),
-        RoadSection::Iso8608 {
+        RoadSection::Table(TableRoad { points, .. }) => Road::Table(RoadTable::new(&points)?),
+        RoadSection::Iso8608(Iso8608Road {
             class,
             seed,
             start,
@@ -278,7 +453,8 @@ fn road_from(section: RoadSection) -> std::result::Result<Road, String> {
             n_min,
             n_max,
             dx,
-        } => {
+            ..
+        }) => {
             let class = Class::from_letter(&class)
                 .ok_or_else(|| format!("`class` must be one of A to H, not `{class}`"))?;
             let mut spec = RandomSpec::new(class, seed);
@@ -356,5 +532,73 @@ mod tests {
         let text = format!("{MINIMAL}[road]\nkind = \"iso8608\"\nclass = \"Z\"\nseed = 1\n");
         let err = format!("{:#}", Scenario::from_toml(&text, "x").unwrap_err());
         assert!(err.contains("`class`"), "{err}");
+    }
+
+    #[test]
+    fn a_run_of_more_than_a_billion_steps_is_refused_naming_the_key() {
+        let text = MINIMAL.replace("duration = 2.0", "duration = 2.0\ndt = 5e-324");
+        let err = format!("{:#}", Scenario::from_toml(&text, "x").unwrap_err());
+        assert!(err.contains("`dt`") && err.contains("5e-324") && err.contains("1e9"), "{err}");
+        let text = MINIMAL.replace("duration = 2.0", "duration = 1e12");
+        let err = format!("{:#}", Scenario::from_toml(&text, "x").unwrap_err());
+        assert!(err.contains("`duration`") && err.contains("1e9"), "{err}");
+        let mut s = Scenario::from_toml(MINIMAL, "x").unwrap();
+        let err = s
+            .apply(&crate::scenario::Overrides {
+                dt: Some(1e-300),
+                ..Default::default()
+            })
+            .unwrap_err()
+            .to_string();
+        assert!(err.starts_with("--dt") && err.contains("1e9"), "{err}");
+    }
+
+    #[test]
+    fn a_road_beyond_the_input_limits_is_refused_before_the_run() {
+        let text = format!(
+            "{MINIMAL}[road]\nkind = \"sinusoid\"\namplitude = 1.5\nwavelength = 4.0\n"
+        );
+        let err = format!("{:#}", Scenario::from_toml(&text, "x").unwrap_err());
+        assert!(
+            err.contains("`road`") && err.contains("`amplitude` = 1.5") && err.contains("1 m"),
+            "{err}"
+        );
+        let text = MINIMAL.replace("[0.0, 300.0]", "[0.0, 9000.0]");
+        let err = format!("{:#}", Scenario::from_toml(&text, "x").unwrap_err());
+        assert!(err.contains("9000") && err.contains("5000 N·m"), "{err}");
+    }
+
+    #[test]
+    fn unknown_keys_say_unknown_with_the_nearest_name() {
+        let err = format!(
+            "{:#}",
+            Scenario::from_toml(&format!("colour = \"red\"\n{MINIMAL}"), "x").unwrap_err()
+        );
+        assert!(err.contains("unknown field `colour`"), "{err}");
+        let err = format!(
+            "{:#}",
+            Scenario::from_toml(&MINIMAL.replace("duration", "duraton"), "x").unwrap_err()
+        );
+        assert!(err.contains("did you mean `duration`?"), "{err}");
+        let err = format!(
+            "{:#}",
+            Scenario::from_toml("m_f = 120.0\nk_s_r = 1600.0\n", "x").unwrap_err()
+        );
+        assert!(err.contains("parameter file") && err.contains("--params"), "{err}");
+    }
+
+    #[test]
+    fn shape_errors_inside_kind_tables_point_at_the_key() {
+        let text = format!(
+            "{MINIMAL}[road]\nkind = \"bump\"\nheight = \"high\"\nlength = 1.0\nposition = 2.0\n"
+        );
+        let err = format!("{:#}", Scenario::from_toml(&text, "x").unwrap_err());
+        assert!(err.contains("[road] (kind = \"bump\")") && err.contains("height = \"high\""), "{err}");
+        let text = MINIMAL.replace("torque = [0.0, 300.0]", "torque = [0.0]");
+        let err = format!("{:#}", Scenario::from_toml(&text, "x").unwrap_err());
+        assert!(err.contains("[drive]") && err.contains("torque = [0.0]"), "{err}");
+        let text = format!("{MINIMAL}[road]\nkind = \"sinusoid\"\namplitude = 0.01\n");
+        let err = format!("{:#}", Scenario::from_toml(&text, "x").unwrap_err());
+        assert!(err.contains("`wavelength`"), "{err}");
     }
 }

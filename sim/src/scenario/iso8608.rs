@@ -25,6 +25,13 @@ use std::f64::consts::PI;
 pub const N0: f64 = 0.1;
 /// Waviness exponent of the ISO 8608 classification.
 pub const WAVINESS: f64 = 2.0;
+/// Most samples per period (`length / dx`).
+pub const MAX_SAMPLES: f64 = 1.0e7;
+/// Most work of one generation, samples × cosines
+/// (`length/dx × (n_max − n_min)·length`): each sample of each cosine is one
+/// complex rotation, about 1 ns here, so the bound is about 2 s. The
+/// defaults cost 20 000 × 2 819 ≈ 5.6e7.
+pub const MAX_COST: f64 = 2.0e9;
 
 /// An ISO 8608 road class.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -119,6 +126,21 @@ impl RandomSpec {
         }
     }
 
+    /// Samples per period, `length / dx`.
+    pub fn samples(&self) -> f64 {
+        (self.length / self.dx).round().max(1.0)
+    }
+
+    /// Cosines in the sum, one per `1/length` in `[n_min, n_max]`.
+    pub fn cosines(&self) -> f64 {
+        ((self.n_max - self.n_min) * self.length).max(0.0).floor() + 1.0
+    }
+
+    /// Work of `RandomRoad::generate`: samples × cosines.
+    pub fn cost(&self) -> f64 {
+        self.samples() * self.cosines()
+    }
+
     /// Check the settings; the error names the field.
     pub fn validate(&self) -> Result<(), String> {
         let s = self;
@@ -146,8 +168,21 @@ impl RandomSpec {
                 0.25 / s.n_max
             ));
         }
-        if s.length / s.dx > 1.0e7 {
-            return Err("`length`/`dx` must be at most 1e7 samples".into());
+        if s.length / s.dx > MAX_SAMPLES {
+            return Err(format!(
+                "`length`/`dx` = {:.3e} samples, more than the maximum of 1e7",
+                s.length / s.dx
+            ));
+        }
+        let cost = s.cost();
+        if cost > MAX_COST {
+            return Err(format!(
+                "`length`, `n_min`, `n_max` and `dx` ask for {:.0} samples × {:.0} cosines = \
+                 {cost:.3e} operations, more than the maximum of {MAX_COST:.0e} (about 2 s); \
+                 use a shorter `length` (the road repeats after it), a narrower band or a larger `dx`",
+                s.samples(),
+                s.cosines()
+            ));
         }
         Ok(())
     }
@@ -206,6 +241,11 @@ impl RandomRoad {
         })
     }
 
+    /// Largest |height| of the generated profile [m].
+    pub fn max_abs_height(&self) -> f64 {
+        self.table.points().map(|(_, h)| h.abs()).fold(0.0, f64::max)
+    }
+
     /// The settings it was generated from.
     pub fn spec(&self) -> &RandomSpec {
         &self.spec
@@ -250,5 +290,18 @@ mod tests {
         let mut s = RandomSpec::new(Class::C, 1);
         s.length = 10.0;
         assert!(RandomRoad::generate(s).unwrap_err().contains("`length`"));
+    }
+
+    #[test]
+    fn generation_cost_is_bounded_before_any_work() {
+        // 1e7 samples × 2.5e6 cosines would be about 36 hours.
+        let mut s = RandomSpec::new(Class::C, 1);
+        s.length = 500_000.0;
+        s.n_max = 5.0;
+        let err = s.validate().unwrap_err();
+        for key in ["`length`", "`n_max`", "`dx`", "2e9"] {
+            assert!(err.contains(key), "{err}");
+        }
+        assert!(RandomSpec::new(Class::C, 1).cost() < MAX_COST / 10.0);
     }
 }

@@ -16,6 +16,12 @@ use halfcar_core::PlantKind;
 use halfcar_core::{Input, Integrator, Model, State, StepConfig, NQ};
 use std::path::PathBuf;
 
+/// Most model steps of one run, `duration / dt`: 1e9 steps are 11.6 days
+/// of simulated time at 1 ms and about 10 minutes of RK4 steps on the
+/// development machine. A tiny `dt` (the smallest positive `f64` is valid
+/// to the step settings) would otherwise mean a run that never ends.
+pub const MAX_RUN_STEPS: u64 = 1_000_000_000;
+
 /// Settings a command line may put over a scenario's.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Overrides {
@@ -107,12 +113,36 @@ impl Scenario {
         }
         self.step
             .validate()
-            .map_err(|e| anyhow::anyhow!("--dt/--substeps: {e}"))
+            .map_err(|e| anyhow::anyhow!("--dt/--substeps: {e}"))?;
+        self.check_steps().map_err(|e| {
+            let opt = match (o.duration.is_some(), o.dt.is_some()) {
+                (true, false) => "--duration",
+                (false, true) => "--dt",
+                _ => "--duration/--dt",
+            };
+            anyhow::anyhow!("{opt}: {e}")
+        })?;
+        Ok(())
     }
 
-    /// Number of steps to cover `duration`.
+    /// Number of steps to cover `duration` (at most `MAX_RUN_STEPS` for a
+    /// scenario that passed `check_steps`).
     pub fn steps(&self) -> u64 {
         (self.duration / self.step.dt).round().max(0.0) as u64
+    }
+
+    /// Refuse a run of more than `MAX_RUN_STEPS` steps; the message gives
+    /// the duration, the step, their ratio and the bound.
+    pub fn check_steps(&self) -> std::result::Result<u64, String> {
+        let steps = (self.duration / self.step.dt).round();
+        if steps.is_finite() && steps <= MAX_RUN_STEPS as f64 {
+            return Ok(steps.max(0.0) as u64);
+        }
+        Err(format!(
+            "duration {} s / dt {:e} s = {:.3e} steps, more than the {:.0e} steps a run may take \
+             (MAX_RUN_STEPS); use a larger dt or a shorter duration",
+            self.duration, self.step.dt, steps, MAX_RUN_STEPS as f64
+        ))
     }
 
     /// The state the run starts from.

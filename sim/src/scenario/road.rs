@@ -77,6 +77,37 @@ impl Road {
         }
     }
 
+    /// Check that the profile's height stays within `max_height` [m] (the
+    /// input limit `InputLimits::max_road_height`), so that a run is not
+    /// refused halfway; the error names the field, the value and the limit.
+    /// (The road rate depends on the car's speed; a run refuses it with
+    /// the time.)
+    pub fn check_height(&self, max_height: f64) -> Result<(), String> {
+        let (field, value) = match self {
+            Road::Flat => return Ok(()),
+            Road::Bump { height, .. } => ("height", *height),
+            Road::Sinusoid { amplitude, .. } => ("amplitude", *amplitude),
+            Road::Table(t) => (
+                "points",
+                t.points().map(|(_, h)| h).fold(0.0, |m: f64, h| {
+                    if h.abs() > m.abs() {
+                        h
+                    } else {
+                        m
+                    }
+                }),
+            ),
+            Road::Random(r) => ("class", r.max_abs_height()),
+        };
+        if value.abs() > max_height {
+            return Err(format!(
+                "`{field}` = {value} m: the road height would exceed the input limit of \
+                 {max_height} m"
+            ));
+        }
+        Ok(())
+    }
+
     /// Check the numbers of the profile; the error names the offending field.
     pub fn validate(&self) -> Result<(), String> {
         let finite = |name: &str, v: f64| {
