@@ -28,7 +28,7 @@ CH_SPEED, CH_NORMAL_F, CH_NORMAL_R, CH_PITCH = 2, 15, 16, 25
 
 
 class StateSample(ctypes.Structure):
-    """`halfcar::StateSample`, 536 bytes, see docs/ipc.md."""
+    """`halfcar::StateSample`, 568 bytes, see docs/ipc.md."""
 
     _fields_ = [
         ("seq", ctypes.c_uint64),
@@ -48,6 +48,10 @@ class StateSample(ctypes.Structure):
         ("fail_safe_entries", ctypes.c_uint64),
         ("overruns", ctypes.c_uint64),
         ("step_errors", ctypes.c_uint64),
+        ("inputs_lost", ctypes.c_uint64),
+        ("inputs_out_of_order", ctypes.c_uint64),
+        ("requests_served", ctypes.c_uint64),
+        ("requests_rejected", ctypes.c_uint64),
     ]
 
     @staticmethod

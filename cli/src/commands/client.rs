@@ -8,7 +8,9 @@
 
 use super::common::{parse_list, ModelArgs};
 use anyhow::{anyhow, bail, Result};
-use halfcar_hil::ipc::payload::{InputSample, StateSample, StepRequest, FLAG_FAIL_SAFE};
+use halfcar_hil::ipc::payload::{
+    InputSample, StateSample, StepRequest, FLAG_FAIL_SAFE, MAX_STEPS_PER_REQUEST,
+};
 use halfcar_hil::ipc::services::{self, Names};
 use halfcar_hil::rt::clock::now_ns;
 use halfcar_hil::rt::stats::Latency;
@@ -95,7 +97,7 @@ pub struct LockStepArgs {
     /// Model steps to take in total.
     #[arg(long, default_value_t = 1000)]
     pub steps: u64,
-    /// Steps per request (the scenario input is held across a batch).
+    /// Steps per request (the scenario input is held across a batch), 1 to 10000.
     #[arg(long, default_value_t = 1)]
     pub batch: u32,
     /// Record the initial state and the state after every request to this CSV.
@@ -119,19 +121,46 @@ pub fn run(args: Args) -> Result<ExitCode> {
         Mode::Drive(d) => drive(&names, d)?,
         Mode::LockStep(l) => lock_step(&names, l)?,
     };
-    // The summary is JSON either way; `--json` prints it compact on one line.
     if args.json {
         println!("{summary}");
     } else {
-        println!("{}", serde_json::to_string_pretty(&summary)?);
+        print!("{}", human(&summary));
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// The summary as `key  value` lines (nested objects flattened with `.`,
+/// empty values left out), for people; `--json` gives the same as JSON.
+fn human(summary: &serde_json::Value) -> String {
+    fn walk(prefix: &str, v: &serde_json::Value, out: &mut Vec<(String, String)>) {
+        match v {
+            serde_json::Value::Object(map) => {
+                for (k, v) in map {
+                    let key = if prefix.is_empty() {
+                        k.clone()
+                    } else {
+                        format!("{prefix}.{k}")
+                    };
+                    walk(&key, v, out);
+                }
+            }
+            serde_json::Value::Null => {}
+            serde_json::Value::String(s) => out.push((prefix.to_string(), s.clone())),
+            other => out.push((prefix.to_string(), other.to_string())),
+        }
+    }
+    let mut rows = Vec::new();
+    walk("", summary, &mut rows);
+    let width = rows.iter().map(|(k, _)| k.len()).max().unwrap_or(0);
+    rows.iter()
+        .map(|(k, v)| format!("{k:width$}  {v}\n"))
+        .collect()
 }
 
 fn deadline(duration: Option<f64>) -> Result<Option<u64>> {
     match duration {
         Some(d) if d.is_finite() && d >= 0.0 => Ok(Some(now_ns() + (d * 1e9) as u64)),
-        Some(_) => bail!("--duration must be a finite number >= 0"),
+        Some(d) => bail!("--duration must be a finite number of seconds >= 0, not {d}"),
         None => Ok(None),
     }
 }
@@ -139,11 +168,12 @@ fn deadline(duration: Option<f64>) -> Result<Option<u64>> {
 fn monitor(names: &Names, a: &MonitorArgs) -> Result<serde_json::Value> {
     let end = deadline(a.duration)?;
     if !(a.lost_after_ms.is_finite() && a.lost_after_ms > 0.0) {
-        bail!("--lost-after-ms must be > 0");
+        bail!("--lost-after-ms must be > 0, not {}", a.lost_after_ms);
     }
     let lost_after = (a.lost_after_ms * 1e6) as u64;
     let node = services::node("halfcar-client")?;
-    let sub = services::state_service(&node, names)?
+    let state = services::state_service(&node, names)?;
+    let sub = state
         .subscriber_builder()
         .create()
         .map_err(|e| anyhow!("cannot subscribe to {}: {e:?}", names.state))?;
@@ -213,11 +243,25 @@ fn monitor(names: &Names, a: &MonitorArgs) -> Result<serde_json::Value> {
         } else if !lost && now - last_rx > lost_after {
             lost = true;
             lost_events += 1;
-            eprintln!(
-                "model lost: no state for {:.0} ms ({} dead model node(s))",
-                (now - last_rx) as f64 / 1e6,
-                services::count_dead_nodes(Some(services::MODEL_NODE))
-            );
+            let silent_ms = (now - last_rx) as f64 / 1e6;
+            let models = services::model_pids(&state);
+            let dead = services::count_dead_nodes(Some(services::MODEL_NODE));
+            let why = match (latest.is_some(), dead, models.as_slice()) {
+                (_, n @ 1.., _) => format!(
+                    "model lost: it died ({n} dead model node(s), no state for {silent_ms:.0} ms)"
+                ),
+                (false, 0, []) => format!(
+                    "no model on prefix `{}` (start `halfcar run --service-prefix {}`)",
+                    names.prefix, names.prefix
+                ),
+                (true, 0, []) => {
+                    format!("model lost: it stopped (no state for {silent_ms:.0} ms)")
+                }
+                (_, 0, pids) => format!(
+                    "model lost: pid {pids:?} is there but published nothing for {silent_ms:.0} ms"
+                ),
+            };
+            eprintln!("{why}");
         }
         if !a.quiet && now - last_status >= 500_000_000 {
             last_status = now;
@@ -289,7 +333,7 @@ pub fn parse_profile(text: &str) -> Result<Vec<(f64, [f64; 2])>> {
 fn drive(names: &Names, a: &DriveArgs) -> Result<serde_json::Value> {
     let profile = parse_profile(&a.profile)?;
     if !(a.rate.is_finite() && a.rate > 0.0 && a.rate <= 100_000.0) {
-        bail!("--rate must be between 0 and 100000 Hz");
+        bail!("--rate must be between 0 and 100000 Hz, not {}", a.rate);
     }
     let end = deadline(a.duration)?;
     let node = services::node("halfcar-drive")?;
@@ -324,10 +368,16 @@ fn drive(names: &Names, a: &DriveArgs) -> Result<serde_json::Value> {
 }
 
 fn lock_step(names: &Names, a: &LockStepArgs) -> Result<serde_json::Value> {
-    if a.batch == 0 {
-        bail!("--batch must be at least 1");
+    if a.batch == 0 || a.batch > MAX_STEPS_PER_REQUEST {
+        bail!(
+            "--batch must be between 1 and {MAX_STEPS_PER_REQUEST} steps per request, not {}",
+            a.batch
+        );
     }
-    let timeout = (a.timeout_ms.max(0.0) * 1e6) as u64;
+    if !(a.timeout_ms.is_finite() && a.timeout_ms > 0.0) {
+        bail!("--timeout-ms must be > 0, not {}", a.timeout_ms);
+    }
+    let timeout = (a.timeout_ms * 1e6) as u64;
     let setup = a.model.load()?;
     let (model, scenario) = (setup.model, setup.scenario);
     let node = services::node("halfcar-lockstep")?;
@@ -358,8 +408,10 @@ fn lock_step(names: &Names, a: &LockStepArgs) -> Result<serde_json::Value> {
         }
         if now_ns() > wait_end {
             bail!(
-                "no lock-step server on {} (is `halfcar run --lock-step` running?)",
-                names.step
+                "no model on prefix `{}`: nobody answers on {} (start `halfcar run --lock-step --service-prefix {}`)",
+                names.prefix,
+                names.step,
+                names.prefix
             );
         }
     };

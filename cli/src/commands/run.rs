@@ -8,7 +8,7 @@
 use super::common::{parse_plant, ModelArgs, StepArgs};
 use anyhow::{bail, Result};
 use halfcar_core::{Plant, PlantKind};
-use halfcar_hil::ipc::payload::{StateSample, FLAG_FAIL_SAFE};
+use halfcar_hil::ipc::payload::{StateSample, FLAG_FAIL_SAFE, FLAG_LOCK_STEP};
 use halfcar_hil::ipc::services::{self, Names};
 use halfcar_hil::rt::clock::now_ns;
 use halfcar_hil::rt::pacer::OverrunPolicy;
@@ -95,7 +95,10 @@ impl Args {
     /// command's overrides; its `dt · steps-per-period` is the loop period.
     fn apply(&self, scenario: &mut Scenario) -> Result<()> {
         if self.steps_per_period == 0 || self.steps_per_period > 10_000 {
-            bail!("--steps-per-period must be between 1 and 10000");
+            bail!(
+                "--steps-per-period must be between 1 and 10000, not {}",
+                self.steps_per_period
+            );
         }
         let spp = self.steps_per_period as f64;
         let dt = match (self.rate, self.step.dt) {
@@ -145,7 +148,7 @@ impl Args {
         let input_timeout_ns = (positive(self.input_timeout, "--input-timeout")? * 1e6) as u64;
         if let Some(p) = self.priority {
             if !(1..=99).contains(&p) {
-                bail!("--priority must be between 1 and 99");
+                bail!("--priority must be between 1 and 99, not {p}");
             }
         }
         Ok(server::Settings {
@@ -216,19 +219,35 @@ pub fn run(args: Args) -> Result<ExitCode> {
     summarize(&args, scenario, &settings, &report)
 }
 
-/// One status line: time, speed, pitch, tire loads, overruns, fail-safe.
+/// One status line: time, speed, pitch, tire loads, then overruns and
+/// fail-safe (clocked) or requests (lock-step).
 fn status_line(s: &StateSample) -> String {
     let ch = |n: &str| s.channel(n).unwrap_or(f64::NAN);
+    let tail = if s.flags & FLAG_LOCK_STEP != 0 {
+        format!(
+            "requests {} (refused {})  steps {}  rejected inputs {}",
+            s.requests_served, s.requests_rejected, s.step, s.inputs_rejected
+        )
+    } else {
+        format!(
+            "overruns {}  rejected {}  lost {}{}",
+            s.overruns,
+            s.inputs_rejected + s.inputs_out_of_order,
+            s.inputs_lost,
+            if s.flags & FLAG_FAIL_SAFE != 0 {
+                "  FAIL-SAFE"
+            } else {
+                ""
+            }
+        )
+    };
     format!(
-        "t {:9.3} s  v {:7.3} m/s  pitch {:+7.3} deg  Fn F {:7.1} N  R {:7.1} N  overruns {}  rejected {}{}",
+        "t {:9.3} s  v {:7.3} m/s  pitch {:+7.3} deg  Fn F {:7.1} N  R {:7.1} N  {tail}",
         s.time,
         ch("speed"),
         ch("pitch").to_degrees(),
         ch("normal_force_F"),
         ch("normal_force_R"),
-        s.overruns,
-        s.inputs_rejected,
-        if s.flags & FLAG_FAIL_SAFE != 0 { "  FAIL-SAFE" } else { "" }
     )
 }
 
@@ -238,32 +257,43 @@ fn summarize(
     settings: &server::Settings,
     r: &Report,
 ) -> Result<ExitCode> {
+    let lock_step = args.lock_step;
     let rate_hz = 1e9 / settings.period_ns as f64;
-    let (wake, compute, publish): (Summary, Summary, Summary) = (
+    let (wake, compute, step_compute, publish): (Summary, Summary, Summary, Summary) = (
         r.stats.wake.summary(),
         r.stats.compute.summary(),
+        r.stats.step_compute.summary(),
         r.stats.publish.summary(),
     );
     let s = &r.last;
+    // In lock-step there is no clock: no rate, period, wake-up or overruns;
+    // the requests are what happened.
+    let clocked = |v: serde_json::Value| if lock_step { serde_json::Value::Null } else { v };
     let summary = json!({
-        "mode": if args.lock_step { "lock-step" } else { "clocked" },
+        "mode": if lock_step { "lock-step" } else { "clocked" },
         "model": scenario.model.name(),
-        "rate_hz": rate_hz,
-        "period_us": settings.period_ns as f64 / 1e3,
-        "steps_per_period": args.steps_per_period,
-        "dt_s": s.time / (s.step.max(1) as f64),
-        "overrun_policy": args.overrun.name(),
+        "rate_hz": clocked(json!(rate_hz)),
+        "period_us": clocked(json!(settings.period_ns as f64 / 1e3)),
+        "steps_per_period": clocked(json!(args.steps_per_period)),
+        "dt_s": scenario.step.dt,
+        "overrun_policy": clocked(json!(args.overrun.name())),
         "periods": r.stats.periods,
+        "requests": r.stats.requests,
+        "requests_rejected": r.stats.requests_rejected,
+        "max_steps_per_request": halfcar_hil::ipc::payload::MAX_STEPS_PER_REQUEST,
         "steps": s.step,
         "sim_time_s": s.time,
         "samples_published": s.seq,
         "speed_mps": s.channel("speed"),
         "overruns": r.overruns,
-        "wake_latency": wake,
+        "wake_latency": clocked(json!(wake)),
         "compute": compute,
+        "step_compute": step_compute,
         "publish": publish,
         "inputs_accepted": s.inputs_accepted,
         "inputs_rejected": s.inputs_rejected,
+        "inputs_out_of_order": s.inputs_out_of_order,
+        "inputs_lost": s.inputs_lost,
         "fail_safe_entries": s.fail_safe_entries,
         "fail_safe_at_end": s.flags & FLAG_FAIL_SAFE != 0,
         "step_errors": s.step_errors,
@@ -277,15 +307,27 @@ fn summarize(
     });
     if args.json {
         println!("{}", serde_json::to_string_pretty(&summary)?);
+        return Ok(ExitCode::SUCCESS);
+    }
+    if lock_step {
+        println!(
+            "requests        {} served ({} refused), {} steps of {} s, simulated {:.3} s",
+            r.stats.requests, r.stats.requests_rejected, s.step, scenario.step.dt, s.time
+        );
     } else {
         println!(
-            "periods         {} at {} Hz, {} steps, simulated {:.3} s",
-            r.stats.periods, rate_hz, s.step, s.time
+            "periods         {} at {} Hz, {} steps of {} s, simulated {:.3} s",
+            r.stats.periods, rate_hz, s.step, scenario.step.dt, s.time
         );
-        println!(
-            "speed           {:.3} m/s",
-            s.channel("speed").unwrap_or(f64::NAN)
-        );
+    }
+    println!(
+        "speed           {:.3} m/s",
+        s.channel("speed").unwrap_or(f64::NAN)
+    );
+    if lock_step {
+        println!("request compute {compute}");
+        println!("step compute    {step_compute}");
+    } else {
         println!(
             "overruns        {} ({} periods missed, {} slipped, worst {})",
             r.overruns.overruns,
@@ -295,14 +337,18 @@ fn summarize(
         );
         println!("wake latency    {wake}");
         println!("compute         {compute}");
-        println!("publish         {publish}");
-        println!(
-            "inputs          {} accepted, {} rejected, fail-safe entered {} times",
-            s.inputs_accepted, s.inputs_rejected, s.fail_safe_entries
-        );
-        if r.stats.log_dropped > 0 {
-            println!("log dropped     {} samples", r.stats.log_dropped);
-        }
+    }
+    println!("publish         {publish}");
+    println!(
+        "inputs          {} accepted, {} rejected, {} out of order, {} lost, fail-safe entered {} times",
+        s.inputs_accepted,
+        s.inputs_rejected,
+        s.inputs_out_of_order,
+        s.inputs_lost,
+        s.fail_safe_entries
+    );
+    if r.stats.log_dropped > 0 {
+        println!("log dropped     {} samples", r.stats.log_dropped);
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -17,6 +17,19 @@ pub const FLAG_LOCK_STEP: u32 = 1 << 2;
 pub const FLAG_STEP_ERROR: u32 = 1 << 3;
 /// `StateSample::flags` (lock-step response): the request's input was rejected, no step taken.
 pub const FLAG_INPUT_REJECTED: u32 = 1 << 4;
+/// `StateSample::flags` (lock-step response): the request itself was refused,
+/// no step taken: `steps` above `MAX_STEPS_PER_REQUEST` or a reserved field not 0.
+pub const FLAG_REQUEST_REJECTED: u32 = 1 << 5;
+/// `StateSample::flags` (lock-step response): the model is stopping (SIGINT or
+/// SIGTERM); the response covers the steps taken before the stop, fewer than asked.
+pub const FLAG_STOPPING: u32 = 1 << 6;
+
+/// Most model steps one lock-step request may ask for. A larger request is
+/// refused whole (`FLAG_REQUEST_REJECTED`, counted in
+/// `StateSample::requests_rejected`), never truncated: 10 000 RK4 steps take
+/// about 6 ms here, so the model answers and sees a stop signal within
+/// milliseconds. Ask for more in several requests.
+pub const MAX_STEPS_PER_REQUEST: u32 = 10_000;
 
 /// The car after one model step. Service `<prefix>/state`.
 #[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
@@ -31,7 +44,7 @@ pub struct StateSample {
     pub time: f64,
     /// `CLOCK_MONOTONIC` when the sample was written [ns].
     pub monotonic_ns: u64,
-    /// Generalized coordinates, MODEL.md order [rad or m].
+    /// Generalized coordinates, docs/model.md order [rad or m].
     pub q: [f64; NQ],
     /// Generalized velocities [rad/s or m/s].
     pub qd: [f64; NQ],
@@ -57,6 +70,16 @@ pub struct StateSample {
     pub overruns: u64,
     /// Refused model steps so far.
     pub step_errors: u64,
+    /// Client inputs that never reached the model (gaps in the input `seq`,
+    /// e.g. lost to the 64-deep input buffer) so far.
+    pub inputs_lost: u64,
+    /// Client inputs refused for their `seq` (0, or not above the last one
+    /// unless it restarts at 1) so far.
+    pub inputs_out_of_order: u64,
+    /// Lock-step requests answered so far.
+    pub requests_served: u64,
+    /// Lock-step requests refused whole (`FLAG_REQUEST_REJECTED`) so far.
+    pub requests_rejected: u64,
 }
 
 /// Drive torques and road from a client. Service `<prefix>/input`.
@@ -64,7 +87,10 @@ pub struct StateSample {
 #[type_name("halfcar::InputSample")]
 #[repr(C)]
 pub struct InputSample {
-    /// Client's sequence number (any increasing count; echoed in `StateSample::input_seq`).
+    /// Client's sequence number, 1, 2, 3, … (echoed in `StateSample::input_seq`).
+    /// On the input service 0 and values not above the last one are refused
+    /// (a restarted client may start again at 1) and gaps count as lost
+    /// inputs; in lock-step it is only echoed.
     pub seq: u64,
     /// `(T_F, T_R)` [N·m].
     pub torque: [f64; 2],
@@ -82,9 +108,10 @@ pub struct InputSample {
 pub struct StepRequest {
     /// The input and its sequence number.
     pub input: InputSample,
-    /// Model steps to take (0: just report the current state).
+    /// Model steps to take (0: just report the current state), at most
+    /// `MAX_STEPS_PER_REQUEST`.
     pub steps: u32,
-    /// Reserved, 0.
+    /// Reserved, must be 0 (else the request is refused).
     pub reserved: u32,
 }
 
@@ -129,6 +156,10 @@ impl StateSample {
         fail_safe_entries: 0,
         overruns: 0,
         step_errors: 0,
+        inputs_lost: 0,
+        inputs_out_of_order: 0,
+        requests_served: 0,
+        requests_rejected: 0,
     };
 
     /// Fill the model part (step, time, state, input, outputs) from `plant`.
@@ -187,7 +218,11 @@ mod tests {
         assert_eq!(offset_of!(StateSample, flags), 480);
         assert_eq!(offset_of!(StateSample, input_seq), 488);
         assert_eq!(offset_of!(StateSample, step_errors), 528);
-        assert_eq!(size_of::<StateSample>(), 536);
+        assert_eq!(offset_of!(StateSample, inputs_lost), 536);
+        assert_eq!(offset_of!(StateSample, inputs_out_of_order), 544);
+        assert_eq!(offset_of!(StateSample, requests_served), 552);
+        assert_eq!(offset_of!(StateSample, requests_rejected), 560);
+        assert_eq!(size_of::<StateSample>(), 568);
         assert_eq!(size_of::<InputSample>(), 56);
         assert_eq!(offset_of!(StepRequest, steps), 56);
         assert_eq!(size_of::<StepRequest>(), 64);

@@ -38,10 +38,25 @@ pub const DEFAULT_PREFIX: &str = "halfcar";
 /// Subscriber buffer of the state service [samples]; older samples are
 /// overwritten (safe overflow) so the loop never waits for a slow client.
 pub const STATE_BUFFER: usize = 256;
+/// Subscribers of the state service (monitors, loggers, test observers).
+pub const STATE_SUBSCRIBERS: usize = 16;
+/// Subscriber buffer of the input service (the model's) [samples]; inputs
+/// overwritten before the model read them show as gaps in their `seq`
+/// (`StateSample::inputs_lost`).
+pub const INPUT_BUFFER: usize = 64;
+/// Publishers of the input service (clients that may drive).
+pub const INPUT_PUBLISHERS: usize = 8;
+/// Clients of the lock-step service.
+pub const STEP_CLIENTS: usize = 8;
+/// Listeners of the wake-up event.
+pub const WAKEUP_LISTENERS: usize = 16;
+/// Nodes (processes, or nodes in one process) per service.
+pub const MAX_NODES: usize = 20;
 
 /// The four service names under one prefix.
 #[derive(Clone, Debug)]
 pub struct Names {
+    pub prefix: String,
     pub state: String,
     pub input: String,
     pub wakeup: String,
@@ -58,6 +73,7 @@ impl Names {
             ));
         }
         Ok(Names {
+            prefix: p.to_string(),
             state: format!("{p}/state"),
             input: format!("{p}/input"),
             wakeup: format!("{p}/wakeup"),
@@ -86,7 +102,62 @@ pub fn node(name: &str) -> Result<IpcNode> {
         .name(&node_name)
         .signal_handling_mode(SignalHandlingMode::Disabled)
         .create::<Ipc>()
-        .map_err(|e| anyhow!("cannot create iceoryx2 node: {e:?}"))
+        .map_err(|e| match root_dir_problem() {
+            Some(why) => anyhow!("cannot create iceoryx2 node ({e:?}): {why}"),
+            None => anyhow!("cannot create iceoryx2 node: {e:?}"),
+        })
+}
+
+/// The iceoryx2 root folder (`/tmp/iceoryx2/` by default).
+pub fn root_dir() -> std::path::PathBuf {
+    let root = Config::global_config().global.root_path();
+    std::path::PathBuf::from(root.to_string())
+}
+
+/// Why this process cannot use the iceoryx2 root folder, if that is the
+/// problem: typically a run as root created it `0750 root:root`, and every
+/// later run as a normal user fails with `InsufficientPermissions`.
+pub fn root_dir_problem() -> Option<String> {
+    use std::os::unix::fs::MetadataExt;
+    let dir = root_dir();
+    let meta = std::fs::metadata(&dir).ok()?;
+    // SAFETY: plain getters without arguments.
+    let (uid, gid) = unsafe { (libc::geteuid(), libc::getegid()) };
+    permission_problem(&dir, meta.uid(), meta.gid(), meta.mode(), uid, gid)
+}
+
+/// The decision of `root_dir_problem` on plain numbers (tested directly):
+/// a user needs read, write and search permission on the folder.
+pub fn permission_problem(
+    dir: &std::path::Path,
+    owner: u32,
+    group: u32,
+    mode: u32,
+    uid: u32,
+    gid: u32,
+) -> Option<String> {
+    if uid == 0 {
+        return None;
+    }
+    let bits = if uid == owner {
+        mode >> 6
+    } else if gid == group {
+        mode >> 3
+    } else {
+        mode
+    } & 0o7;
+    if bits == 0o7 {
+        return None;
+    }
+    Some(format!(
+        "{} belongs to uid {owner} (mode {:04o}), so this user (uid {uid}) cannot create \
+         iceoryx2 files there; a run as another user (often root) created it. Fix: stop \
+         every halfcar and iceoryx2 process, then `sudo rm -rf {}` and run all processes \
+         as the same user (see docs/ipc.md, \"Security\")",
+        dir.display(),
+        mode & 0o7777,
+        dir.display()
+    ))
 }
 
 /// Remove what nodes of dead processes (e.g. killed with SIGKILL) left
@@ -130,7 +201,7 @@ pub fn count_dead_nodes(name: Option<&str>) -> usize {
     n
 }
 
-/// The state service.
+/// The state service: one publisher (the model), `STATE_SUBSCRIBERS` subscribers.
 pub fn state_service(
     node: &IpcNode,
     names: &Names,
@@ -141,9 +212,9 @@ pub fn state_service(
         .history_size(1)
         .subscriber_max_buffer_size(STATE_BUFFER)
         .subscriber_max_borrowed_samples(4)
-        .max_publishers(4)
-        .max_subscribers(16)
-        .max_nodes(20)
+        .max_publishers(1)
+        .max_subscribers(STATE_SUBSCRIBERS)
+        .max_nodes(MAX_NODES)
         .open_or_create()
         .map_err(|e| anyhow!("cannot open service {}: {e:?}", names.state))
 }
@@ -157,11 +228,11 @@ pub fn input_service(
         .publish_subscribe::<InputSample>()
         .enable_safe_overflow(true)
         .history_size(0)
-        .subscriber_max_buffer_size(64)
+        .subscriber_max_buffer_size(INPUT_BUFFER)
         .subscriber_max_borrowed_samples(4)
-        .max_publishers(8)
+        .max_publishers(INPUT_PUBLISHERS)
         .max_subscribers(4)
-        .max_nodes(20)
+        .max_nodes(MAX_NODES)
         .open_or_create()
         .map_err(|e| anyhow!("cannot open service {}: {e:?}", names.input))
 }
@@ -174,13 +245,14 @@ pub fn wakeup_service(
     node.service_builder(&service_name(&names.wakeup)?)
         .event()
         .max_notifiers(4)
-        .max_listeners(16)
-        .max_nodes(20)
+        .max_listeners(WAKEUP_LISTENERS)
+        .max_nodes(MAX_NODES)
         .open_or_create()
         .map_err(|e| anyhow!("cannot open service {}: {e:?}", names.wakeup))
 }
 
-/// The lock-step request-response service.
+/// The lock-step request-response service: one server (the model),
+/// `STEP_CLIENTS` clients with up to 2 requests in flight each.
 pub fn step_service(
     node: &IpcNode,
     names: &Names,
@@ -197,11 +269,30 @@ pub fn step_service(
         .request_response::<StepRequest, StateSample>()
         .max_active_requests_per_client(2)
         .max_response_buffer_size(2)
-        .max_servers(2)
-        .max_clients(8)
-        .max_nodes(20)
+        .max_servers(1)
+        .max_clients(STEP_CLIENTS)
+        .max_nodes(MAX_NODES)
         .open_or_create()
         .map_err(|e| anyhow!("cannot open service {}: {e:?}", names.step))
+}
+
+/// Process ids of the state publishers of `service` (the model serving the prefix).
+pub fn model_pids(
+    service: &iceoryx2::service::port_factory::publish_subscribe::PortFactory<
+        Ipc,
+        StateSample,
+        (),
+    >,
+) -> Vec<i32> {
+    use iceoryx2::service::port_factory::PortFactory;
+    let mut pids = Vec::new();
+    service.dynamic_config().list_publishers(|p| {
+        if let Ok(pid) = p.node_id.pid::<Ipc>() {
+            pids.push(pid.value());
+        }
+        CallbackProgression::Continue
+    });
+    pids
 }
 
 /// The model's ports, all on the calling thread.
@@ -218,10 +309,21 @@ impl ModelPorts {
     pub fn open(names: &Names) -> Result<(ModelPorts, usize)> {
         let cleaned = cleanup_dead_nodes()?;
         let node = node(MODEL_NODE)?;
-        let state = state_service(&node, names)?
-            .publisher_builder()
-            .create()
-            .map_err(|e| anyhow!("cannot create the state publisher: {e:?}"))?;
+        // The state service admits one publisher: the first model on a
+        // prefix owns it, and a second one stops here, before it could
+        // take inputs or answer step requests.
+        let service = state_service(&node, names)?;
+        let state = service.publisher_builder().create().map_err(|e| {
+            match model_pids(&service).as_slice() {
+                [] => anyhow!("cannot create the state publisher: {e:?}"),
+                pids => anyhow!(
+                    "service prefix `{}` is already served by a running model (pid {}); \
+                     stop it or choose another --service-prefix",
+                    names.prefix,
+                    pids.iter().map(|p| p.to_string()).collect::<Vec<_>>().join(", ")
+                ),
+            }
+        })?;
         let input = input_service(&node, names)?
             .subscriber_builder()
             .create()
@@ -248,5 +350,27 @@ impl ModelPorts {
             Ok(slot) => slot.write_payload(*sample).send().is_ok(),
             Err(_) => false,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::Path;
+
+    #[test]
+    fn a_root_owned_root_folder_is_explained_to_a_normal_user() {
+        let dir = Path::new("/tmp/iceoryx2/");
+        // After a root run: root:root 0750, and a normal user.
+        let why = permission_problem(dir, 0, 0, 0o40750, 1000, 1000).unwrap();
+        for part in ["/tmp/iceoryx2", "uid 0", "0750", "uid 1000", "rm -rf", "same user"] {
+            assert!(why.contains(part), "{why}");
+        }
+        // Root may, the owner may, and a world-writable sticky folder is fine.
+        assert_eq!(permission_problem(dir, 0, 0, 0o40750, 0, 0), None);
+        assert_eq!(permission_problem(dir, 1000, 1000, 0o40750, 1000, 1000), None);
+        assert_eq!(permission_problem(dir, 0, 0, 0o41777, 1000, 1000), None);
+        // A member of the group without write permission may not.
+        assert!(permission_problem(dir, 0, 50, 0o40750, 1000, 50).is_some());
     }
 }

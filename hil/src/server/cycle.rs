@@ -5,11 +5,13 @@
 
 use crate::ipc::gate::{InputGate, Source};
 use crate::ipc::payload::{
-    StateSample, FLAG_CLIENT_INPUT, FLAG_FAIL_SAFE, FLAG_INPUT_REJECTED, FLAG_LOCK_STEP,
-    FLAG_STEP_ERROR,
+    StateSample, StepRequest, FLAG_CLIENT_INPUT, FLAG_FAIL_SAFE, FLAG_INPUT_REJECTED,
+    FLAG_LOCK_STEP, FLAG_REQUEST_REJECTED, FLAG_STEP_ERROR, FLAG_STOPPING,
+    MAX_STEPS_PER_REQUEST,
 };
 use crate::ipc::services::{ModelPorts, StepServer};
 use crate::rt::clock::now_ns;
+use crate::rt::signals;
 use crate::rt::stats::Latency;
 use halfcar_core::{AnyPlant, Input, Model, Plant};
 use halfcar_sim::Scenario;
@@ -19,16 +21,23 @@ use halfcar_sim::Scenario;
 pub struct CycleStats {
     /// Wake-up latency: wake time − deadline [ns].
     pub wake: Latency,
-    /// Model step(s) of one period [ns].
+    /// Model step(s) of one period, or of one lock-step request [ns].
     pub compute: Latency,
+    /// One model step of a lock-step request (the request's compute time
+    /// over its steps) [ns].
+    pub step_compute: Latency,
     /// Loan + write + send of one sample [ns].
     pub publish: Latency,
     /// Samples the log queue had no room for (the logger fell behind).
     pub log_dropped: u64,
     /// Samples that could not be published.
     pub publish_failures: u64,
-    /// Periods run.
+    /// Periods run (clocked mode).
     pub periods: u64,
+    /// Lock-step requests answered (accepted or refused).
+    pub requests: u64,
+    /// Lock-step requests refused whole (too many steps, reserved not 0).
+    pub requests_rejected: u64,
 }
 
 /// A bounded lock-free queue to the slow (logging) thread.
@@ -140,47 +149,76 @@ impl<'q> Cycle<'q> {
 
     /// Lock-step: answer every pending step request (the client's input for
     /// the requested number of steps, then the resulting state). Returns the
-    /// number of requests served.
+    /// number of requests served. Every request gets an answer: a refused
+    /// one (`FLAG_REQUEST_REJECTED` or `FLAG_INPUT_REJECTED`) takes no step,
+    /// and a stop signal ends a request between two steps (`FLAG_STOPPING`).
     pub fn serve(&mut self, server: &StepServer) -> usize {
         let mut served = 0;
         while let Ok(Some(request)) = server.receive() {
             let req = *request.payload();
             served += 1;
-            let mut flags = FLAG_LOCK_STEP;
-            if self.gate.is_valid(&req.input) {
-                self.gate.accepted += 1;
-                let input = req.input.to_input();
-                let t0 = now_ns();
-                for _ in 0..req.steps {
-                    if self.plant.step(&input).is_err() {
-                        self.step_errors += 1;
-                        flags |= FLAG_STEP_ERROR;
-                        break;
-                    }
-                    self.sample.set_model(&self.plant, &input);
-                    self.sample.flags = flags | FLAG_CLIENT_INPUT;
-                    self.sample.input_seq = req.input.seq;
-                    self.publish(self.log_every_step);
-                }
-                self.stats.compute.record(now_ns() - t0);
-                flags |= FLAG_CLIENT_INPUT;
-            } else {
-                self.gate.rejected += 1;
-                flags |= FLAG_INPUT_REJECTED;
-            }
-            self.sample.flags = flags;
-            self.sample.input_seq = req.input.seq;
-            self.fill_counters();
+            self.answer(&req);
             let _ = request.send_copy(self.sample);
             let _ = self.ports.wakeup.notify();
         }
         served
     }
 
+    /// Act on one lock-step request and leave the answer in `self.sample`.
+    pub fn answer(&mut self, req: &StepRequest) {
+        self.stats.requests += 1;
+        let mut flags = FLAG_LOCK_STEP;
+        if req.steps > MAX_STEPS_PER_REQUEST || req.reserved != 0 {
+            self.stats.requests_rejected += 1;
+            flags |= FLAG_REQUEST_REJECTED;
+        } else if !self.gate.is_valid(&req.input) {
+            self.gate.rejected += 1;
+            flags |= FLAG_INPUT_REJECTED;
+        } else {
+            self.gate.accepted += 1;
+            flags |= FLAG_CLIENT_INPUT;
+            let input = req.input.to_input();
+            let t0 = now_ns();
+            let mut taken: u64 = 0;
+            for _ in 0..req.steps {
+                if signals::stop_requested() {
+                    flags |= FLAG_STOPPING;
+                    break;
+                }
+                if self.plant.step(&input).is_err() {
+                    self.step_errors += 1;
+                    flags |= FLAG_STEP_ERROR;
+                    break;
+                }
+                taken += 1;
+                self.sample.set_model(&self.plant, &input);
+                self.sample.flags = flags;
+                self.sample.input_seq = req.input.seq;
+                self.publish(self.log_every_step);
+            }
+            let compute = now_ns() - t0;
+            self.stats.compute.record(compute);
+            if taken > 0 {
+                self.stats.step_compute.record(compute / taken);
+            }
+        }
+        self.sample.flags = flags;
+        self.sample.input_seq = req.input.seq;
+        self.fill_counters();
+        // The status line follows the answers even without a CSV.
+        if !self.log_every_step {
+            self.enqueue_log();
+        }
+    }
+
     fn fill_counters(&mut self) {
         let s = &mut self.sample;
         s.inputs_accepted = self.gate.accepted;
         s.inputs_rejected = self.gate.rejected;
+        s.inputs_lost = self.gate.lost;
+        s.inputs_out_of_order = self.gate.out_of_order;
+        s.requests_served = self.stats.requests;
+        s.requests_rejected = self.stats.requests_rejected;
         s.fail_safe_entries = self.gate.fail_safe_entries;
         s.overruns = self.overruns;
         s.step_errors = self.step_errors;
@@ -196,10 +234,14 @@ impl<'q> Cycle<'q> {
         }
         self.stats.publish.record(now_ns() - t0);
         if log {
-            if let Some(q) = self.log.as_mut() {
-                if q.enqueue(self.sample).is_err() {
-                    self.stats.log_dropped += 1;
-                }
+            self.enqueue_log();
+        }
+    }
+
+    fn enqueue_log(&mut self) {
+        if let Some(q) = self.log.as_mut() {
+            if q.enqueue(self.sample).is_err() {
+                self.stats.log_dropped += 1;
             }
         }
     }
