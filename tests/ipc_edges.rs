@@ -21,7 +21,9 @@ fn model(dog: &Watchdog, prefix: &str, extra: &[&str]) -> Proc {
 
 /// Send `req` and wait (bounded) for its answer.
 fn call(client: &StepClient, req: StepRequest) -> StateSample {
-    let pending = wait_until("room for a request", PATIENCE, || client.send_copy(req).ok());
+    let pending = wait_until("room for a request", PATIENCE, || {
+        client.send_copy(req).ok()
+    });
     wait_until("the answer to a step request", PATIENCE, || {
         pending.receive().ok().flatten().map(|r| *r)
     })
@@ -90,14 +92,21 @@ fn a_second_model_on_a_live_prefix_refuses_and_names_the_first() {
 
     first.signal(15);
     let report = first.json(PATIENCE);
-    assert_eq!(report["inputs_accepted"], 0, "the refused models took nothing");
+    assert_eq!(
+        report["inputs_accepted"], 0,
+        "the refused models took nothing"
+    );
 }
 
 #[test]
 fn input_seq_gaps_are_lost_and_zero_or_backwards_seq_is_refused() {
     let dog = Watchdog::new("input_seq", Duration::from_secs(60));
     let prefix = unique_prefix("seq");
-    let m = model(&dog, &prefix, &["--json", "--quiet", "--input-timeout", "10000"]);
+    let m = model(
+        &dog,
+        &prefix,
+        &["--json", "--quiet", "--input-timeout", "10000"],
+    );
     let names = Names::new(&prefix).unwrap();
     let node = services::node("test-driver").unwrap();
     let sub = wait_until("the state service", PATIENCE, || {
@@ -144,7 +153,11 @@ fn input_seq_gaps_are_lost_and_zero_or_backwards_seq_is_refused() {
     send(6, 61.0); // repeated
     send(0, 0.0); // the scenario's number
     let s = latest(&|s| s.inputs_out_of_order >= 3);
-    assert_eq!((s.input_seq, s.input[1]), (6, 60.0), "refused inputs are not used");
+    assert_eq!(
+        (s.input_seq, s.input[1]),
+        (6, 60.0),
+        "refused inputs are not used"
+    );
     send(7, 70.0);
     let s = latest(&|s| s.input_seq == 7);
     assert_eq!((s.inputs_lost, s.inputs_out_of_order), (3, 3));
@@ -198,7 +211,11 @@ fn lock_step_refuses_oversized_and_malformed_requests_and_reports_requests() {
         },
     );
     assert_eq!(r.flags & FLAG_REQUEST_REJECTED, 0);
-    assert_eq!(r.step, u64::from(MAX_STEPS_PER_REQUEST), "the maximum is served");
+    assert_eq!(
+        r.step,
+        u64::from(MAX_STEPS_PER_REQUEST),
+        "the maximum is served"
+    );
     assert_eq!((r.requests_served, r.requests_rejected), (4, 2), "{r:?}");
 
     m.signal(15);
@@ -298,11 +315,18 @@ fn fuzzed_step_requests_are_all_answered_and_the_state_stays_finite() {
                 road_rate: [rng.small(), rng.small()],
             },
             steps,
-            reserved: if rng.next() % 8 == 0 { rng.next() as u32 } else { 0 },
+            reserved: if rng.next() % 8 == 0 {
+                rng.next() as u32
+            } else {
+                0
+            },
         };
         let r = call(&client, req);
         assert_ne!(r.flags & FLAG_LOCK_STEP, 0, "request {i}: {r:?}");
-        assert_eq!(r.input_seq, req.input.seq, "request {i} got another's answer");
+        assert_eq!(
+            r.input_seq, req.input.seq,
+            "request {i} got another's answer"
+        );
         let refused_now = r.flags & (FLAG_REQUEST_REJECTED | FLAG_INPUT_REJECTED) != 0;
         if req.steps > MAX_STEPS_PER_REQUEST || req.reserved != 0 {
             assert_ne!(r.flags & FLAG_REQUEST_REJECTED, 0, "request {i}: {req:?}");
@@ -315,11 +339,14 @@ fn fuzzed_step_requests_are_all_answered_and_the_state_stays_finite() {
             assert!(r.step <= step + u64::from(req.steps));
         }
         step = r.step;
-        let finite = r.q.iter().chain(&r.qd).chain(&r.s).all(|v| v.is_finite())
-            && r.time.is_finite();
+        let finite =
+            r.q.iter().chain(&r.qd).chain(&r.s).all(|v| v.is_finite()) && r.time.is_finite();
         assert!(finite, "request {i} left a non-finite state: {r:?}");
     }
-    assert!(accepted > 20 && refused > 100, "{accepted} accepted, {refused} refused");
+    assert!(
+        accepted > 20 && refused > 100,
+        "{accepted} accepted, {refused} refused"
+    );
     m.signal(15);
     let report = m.json(PATIENCE);
     assert_eq!(report["requests"], 401, "every request was answered");
@@ -350,7 +377,10 @@ fn clients_talk_to_people_and_say_when_no_model_is_there() {
         "{err}"
     );
     assert!(!err.contains("dead model node"), "{err}");
-    assert!(serde_json::from_str::<serde_json::Value>(&out).is_err(), "JSON only with --json: {out}");
+    assert!(
+        serde_json::from_str::<serde_json::Value>(&out).is_err(),
+        "JSON only with --json: {out}"
+    );
     assert!(out.contains("received") && out.contains('0'), "{out}");
 
     let lock = Proc::halfcar(
@@ -367,5 +397,8 @@ fn clients_talk_to_people_and_say_when_no_model_is_there() {
     );
     let (ok, _, err) = lock.finish(PATIENCE);
     assert!(!ok);
-    assert!(err.contains(&format!("no model on prefix `{prefix}`")), "{err}");
+    assert!(
+        err.contains(&format!("no model on prefix `{prefix}`")),
+        "{err}"
+    );
 }

@@ -86,15 +86,15 @@ fn no_plots_writes_only_the_csv() {
 }
 
 #[test]
-fn equilibrium_draws_its_pose_when_given_a_folder() {
+fn equilibrium_draws_its_pose_into_its_folder() {
     let dir = temp_dir("plots-equilibrium");
     let v = halfcar_json(&["equilibrium", "--json", "--out", dir.to_str().unwrap()]);
     let path = PathBuf::from(v["picture"].as_str().expect("a picture path"));
     assert_eq!(path, dir.join("equilibrium.png"));
     assert_eq!(png_size(&path), (1400, 760));
-    // Without --out nothing is drawn.
+    // Without --out it goes to out/equilibrium, like every command's output.
     let v = halfcar_json(&["equilibrium", "--json"]);
-    assert!(v["picture"].is_null());
+    assert_eq!(v["picture"], "out/equilibrium/equilibrium.png");
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -128,8 +128,29 @@ fn modes_and_frf_draw_every_mode_and_a_bode_plot_per_output() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
+    let text = String::from_utf8_lossy(&out.stdout);
     for name in ["pitch", "normal_force_R"] {
-        let (w, h) = png_size(&dir.join(format!("bode_torque-rear_{name}.png")));
+        let picture = dir.join(format!("bode_torque-rear_{name}.png"));
+        let (w, h) = png_size(&picture);
         assert!(w >= 800 && h >= 600, "{name}: {w}x{h}");
+        assert!(
+            text.contains(&format!("picture         {}", picture.display())),
+            "frf lists the pictures it wrote:\n{text}"
+        );
     }
+    let v = halfcar_json(&[
+        "frf",
+        "--input",
+        "torque-rear",
+        "--output",
+        "pitch",
+        "--points",
+        "10",
+        "--json",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    let picture = dir.join("bode_torque-rear_pitch.png");
+    assert_eq!(v["pictures"][0], picture.display().to_string());
+    assert_eq!(v["outputs"][0]["picture"], picture.display().to_string());
 }

@@ -2,7 +2,7 @@
 //! `commands::<name>`.
 
 use crate::commands;
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 use std::process::ExitCode;
 
 /// Real-time pitch-plane model of a formula-student car, for HIL testing.
@@ -40,7 +40,10 @@ pub enum Command {
 /// Parse the arguments, run the command, map errors to a message and exit code 1.
 pub(crate) fn main() -> ExitCode {
     restore_default_sigpipe();
-    let cli = Cli::parse();
+    let cli = match Cli::from_arg_matches(&command().get_matches()) {
+        Ok(cli) => cli,
+        Err(e) => e.exit(),
+    };
     let result = match cli.command {
         Command::Simulate(args) => commands::simulate::run(args),
         Command::Equilibrium(args) => commands::equilibrium::run(args),
@@ -58,6 +61,77 @@ pub(crate) fn main() -> ExitCode {
         Err(err) => {
             eprintln!("halfcar: error: {err:#}");
             ExitCode::FAILURE
+        }
+    }
+}
+
+/// The command-line definition, with negative numbers allowed as the value
+/// of every option that takes one: `--duration -1` reaches the command,
+/// which refuses it naming the option and the value, instead of clap's
+/// "unexpected argument '-1' found".
+pub(crate) fn command() -> clap::Command {
+    fn allow_negative(cmd: clap::Command) -> clap::Command {
+        let cmd = cmd.mut_args(|arg| {
+            if arg.get_action().takes_values() && !arg.is_positional() {
+                arg.allow_negative_numbers(true)
+            } else {
+                arg
+            }
+        });
+        let names: Vec<String> = cmd
+            .get_subcommands()
+            .map(|s| s.get_name().to_string())
+            .collect();
+        names
+            .iter()
+            .fold(cmd, |cmd, name| cmd.mut_subcommand(name, allow_negative))
+    }
+    allow_negative(Cli::command())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every option of every subcommand that takes a value, with the path
+    /// of subcommands that leads to it.
+    fn value_options(cmd: &clap::Command, path: Vec<String>, out: &mut Vec<(Vec<String>, String)>) {
+        for arg in cmd.get_arguments() {
+            if let (Some(long), true) = (arg.get_long(), arg.get_action().takes_values()) {
+                out.push((path.clone(), long.to_string()));
+            }
+        }
+        for sub in cmd.get_subcommands() {
+            let mut p = path.clone();
+            p.push(sub.get_name().to_string());
+            value_options(sub, p, out);
+        }
+    }
+
+    #[test]
+    fn every_option_takes_a_negative_number_as_its_value() {
+        let cmd = command();
+        cmd.clone().debug_assert();
+        let mut options = Vec::new();
+        value_options(&cmd, Vec::new(), &mut options);
+        assert!(options.len() > 40, "{options:?}");
+        for (path, long) in options {
+            let mut argv = vec!["halfcar".to_string()];
+            argv.extend(path.iter().cloned());
+            argv.push(format!("--{long}"));
+            argv.push("-1".into());
+            if let Err(e) = command().try_get_matches_from(&argv) {
+                let text = e.to_string();
+                assert!(!text.contains("unexpected argument"), "{argv:?}: {text}");
+                if e.kind() == clap::error::ErrorKind::ValueValidation
+                    || e.kind() == clap::error::ErrorKind::InvalidValue
+                {
+                    assert!(
+                        text.contains("-1"),
+                        "{argv:?}: the error names the value: {text}"
+                    );
+                }
+            }
         }
     }
 }

@@ -237,8 +237,13 @@ mod tests {
     fn a_scenario_given_as_parameters_gets_a_hint_and_the_reverse_is_told() {
         let scenario = "duration = 2.0\n[drive]\nkind = \"constant\"\ntorque = [0.0, 300.0]\n";
         let err = apply_toml(&Params::default(), scenario).unwrap_err();
-        assert!(err.contains("scenario file") && err.contains("--scenario"), "{err}");
-        assert!(looks_like_params("m_f = 120.0\nk_s_r = 1600.0\nwings = true\n"));
+        assert!(
+            err.contains("scenario file") && err.contains("--scenario"),
+            "{err}"
+        );
+        assert!(looks_like_params(
+            "m_f = 120.0\nk_s_r = 1600.0\nwings = true\n"
+        ));
         assert!(!looks_like_params(scenario));
     }
 }

@@ -22,9 +22,9 @@ pub struct Args {
     /// Print JSON instead of text.
     #[arg(long)]
     pub json: bool,
-    /// Folder for a picture of the car in the equilibrium pose (`equilibrium.png`).
-    #[arg(long)]
-    pub out: Option<PathBuf>,
+    /// Output folder for the picture of the car in the equilibrium pose (`equilibrium.png`).
+    #[arg(long, default_value = "out/equilibrium")]
+    pub out: PathBuf,
 }
 
 pub fn run(args: Args) -> Result<ExitCode> {
@@ -45,7 +45,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
                 .map(|s| s.eigenvalues.to_vec())
                 .unwrap_or_default();
             let stable = stability.is_some_and(|s| s.stable);
-            let picture = match &args.out {
+            let picture = match Some(&args.out) {
                 Some(dir) => {
                     ensure_dir(dir)?;
                     let path = dir.join("equilibrium.png");

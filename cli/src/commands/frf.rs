@@ -3,7 +3,7 @@
 //! written as CSV (and Bode plots).
 
 use super::common::linear_model;
-use super::common::{ensure_dir, ModelArgs};
+use super::common::{ensure_dir, print_json, ModelArgs};
 use anyhow::{anyhow, bail, Context, Result};
 use halfcar_core::frf::{self, Excitation};
 use halfcar_core::linear::{channel_index, CHANNELS};
@@ -36,18 +36,25 @@ pub struct Args {
     /// Points on the logarithmic grid.
     #[arg(long, default_value_t = 300)]
     pub points: usize,
-    /// Output folder for frf_<input>.csv (and Bode plots).
+    /// Output folder for frf_<input>.csv and the Bode plots (bode_<input>_<output>.png).
     #[arg(long, default_value = "out/frf")]
     pub out: PathBuf,
+    /// Print the summary (peaks, files written) as JSON.
+    #[arg(long)]
+    pub json: bool,
 }
 
 pub fn run(args: Args) -> Result<ExitCode> {
     if !(args.fmin.is_finite() && args.fmax.is_finite() && args.fmin > 0.0 && args.fmax > args.fmin)
     {
-        bail!("need 0 < --fmin < --fmax (finite, in Hz)");
+        bail!(
+            "need 0 < --fmin < --fmax (finite, in Hz), not --fmin {} --fmax {}",
+            args.fmin,
+            args.fmax
+        );
     }
     if !(2..=100_000).contains(&args.points) {
-        bail!("--points must be between 2 and 100000");
+        bail!("--points must be between 2 and 100000, not {}", args.points);
     }
     let outputs: Vec<usize> = args
         .output
@@ -70,7 +77,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
     let delay = match (args.input.as_str(), args.speed) {
         ("road-delay", None) => bail!("--input road-delay needs --speed V [m/s]"),
         (_, Some(v)) if !(v.is_finite() && v > 0.0) => {
-            bail!("--speed must be a positive number of m/s")
+            bail!("--speed must be a positive number of m/s, not {v}")
         }
         (_, Some(v)) => wheelbase / v,
         (_, None) => 0.0,
@@ -117,6 +124,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
     }
     w.flush()?;
     // One Bode picture per output (their units differ).
+    let mut pictures = Vec::new();
     for (k, &o) in outputs.iter().enumerate() {
         let c = CHANNELS[o];
         let curve = crate::plots::BodeCurve {
@@ -126,13 +134,43 @@ pub fn run(args: Args) -> Result<ExitCode> {
         };
         let title = format!("{} response to {}", c.name, args.input);
         let unit = format!("{}/{in_unit}", c.unit);
-        crate::plots::bode(
-            &freqs,
-            &[curve],
-            &title,
-            &unit,
-            &args.out.join(format!("bode_{}_{}.png", args.input, c.name)),
-        )?;
+        let picture = args.out.join(format!("bode_{}_{}.png", args.input, c.name));
+        crate::plots::bode(&freqs, &[curve], &title, &unit, &picture)?;
+        pictures.push(picture);
+    }
+    let peaks: Vec<(usize, f64)> = mag
+        .iter()
+        .map(|m| {
+            m.iter()
+                .enumerate()
+                .fold((0, f64::MIN), |a, (i, &v)| if v > a.1 { (i, v) } else { a })
+        })
+        .collect();
+    if args.json {
+        let outputs_json: Vec<serde_json::Value> = outputs
+            .iter()
+            .zip(&peaks)
+            .zip(&pictures)
+            .map(|((&o, &(i, peak)), picture)| {
+                serde_json::json!({
+                    "output": CHANNELS[o].name,
+                    "peak": peak,
+                    "peak_unit": format!("{}/{in_unit}", CHANNELS[o].unit),
+                    "peak_frequency_hz": freqs[i],
+                    "picture": picture,
+                })
+            })
+            .collect();
+        return print_json(&serde_json::json!({
+            "input": args.input,
+            "fmin_hz": args.fmin,
+            "fmax_hz": args.fmax,
+            "points": args.points,
+            "table": path,
+            "pictures": pictures,
+            "outputs": outputs_json,
+        }))
+        .map(|()| ExitCode::SUCCESS);
     }
 
     println!(
@@ -151,11 +189,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
         }
     );
     for (k, &o) in outputs.iter().enumerate() {
-        let (i, peak) =
-            mag[k]
-                .iter()
-                .enumerate()
-                .fold((0, f64::MIN), |a, (i, &m)| if m > a.1 { (i, m) } else { a });
+        let (i, peak) = peaks[k];
         let c = CHANNELS[o];
         println!(
             "  {:>15}: peak {peak:.4e} {}/{in_unit} at {:.3} Hz",
@@ -163,5 +197,8 @@ pub fn run(args: Args) -> Result<ExitCode> {
         );
     }
     println!("table           {}", path.display());
+    for picture in &pictures {
+        println!("picture         {}", picture.display());
+    }
     Ok(ExitCode::SUCCESS)
 }

@@ -21,7 +21,8 @@ pub struct Args {
     /// Anchors s_F,s_R [m] (default: relaxed, e = 0).
     #[arg(long, allow_hyphen_values = true)]
     pub s: Option<String>,
-    /// Inputs T_F,T_R,eta_F,eta_R,eta_dot_F,eta_dot_R (default: zero).
+    /// Inputs T_F,T_R,eta_F,eta_R,eta_dot_F,eta_dot_R (default: zero), within the
+    /// input limits: |T| ≤ 5000 N·m, |eta| ≤ 1 m, |eta_dot| ≤ 50 m/s.
     #[arg(long, allow_hyphen_values = true)]
     pub u: Option<String>,
     /// Print JSON (the only format; kept for symmetry with other commands).
@@ -30,7 +31,8 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> Result<ExitCode> {
-    let model = args.model.load()?.model;
+    let setup = args.model.load()?;
+    let (model, limits) = (setup.model, setup.scenario.step.limits);
     let q: [f64; NQ] = parse_list(&args.q, "--q")?;
     let qd: [f64; NQ] = match &args.qd {
         Some(t) => parse_list(t, "--qd")?,
@@ -46,6 +48,16 @@ pub fn run(args: Args) -> Result<ExitCode> {
     };
     let state = State { q, qd, s };
     let input = Input::from_array(u);
+    // The same limits a run applies (5000 N·m, 1 m, 50 m/s by default).
+    input.check(&limits).map_err(|e| {
+        anyhow!(
+            "--u {}: {e} (limits: torque {} N·m, road height {} m, road rate {} m/s)",
+            u.map(|v| v.to_string()).join(","),
+            limits.max_torque,
+            limits.max_road_height,
+            limits.max_road_rate
+        )
+    })?;
     let eval = model
         .evaluate(&state, &input, ContactLaw::Unilateral)
         .map_err(|e| anyhow!("{e}"))?;

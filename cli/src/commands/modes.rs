@@ -19,9 +19,9 @@ pub struct Args {
     /// Print JSON instead of the table.
     #[arg(long)]
     pub json: bool,
-    /// Folder for modes.csv and damped.csv (and mode-shape pictures).
-    #[arg(long)]
-    pub out: Option<PathBuf>,
+    /// Output folder for modes.csv, damped.csv and the mode-shape pictures.
+    #[arg(long, default_value = "out/modes")]
+    pub out: PathBuf,
 }
 
 /// "body heave + body pitch": coordinates with at least 15 % of the kinetic
@@ -75,7 +75,8 @@ pub fn run(args: Args) -> Result<ExitCode> {
         })
         .collect();
 
-    if let Some(dir) = &args.out {
+    {
+        let dir = &args.out;
         ensure_dir(dir)?;
         let path = dir.join("modes.csv");
         let mut w = csv::Writer::from_path(&path)
@@ -193,7 +194,8 @@ pub fn run(args: Args) -> Result<ExitCode> {
                 m.frequency_hz, m.natural_frequency_hz, m.damping_ratio, damped_labels[k]
             );
         }
-        if let Some(dir) = &args.out {
+        {
+            let dir = &args.out;
             println!("tables in {}", dir.display());
         }
     }

@@ -268,7 +268,13 @@ fn summarize(
     let s = &r.last;
     // In lock-step there is no clock: no rate, period, wake-up or overruns;
     // the requests are what happened.
-    let clocked = |v: serde_json::Value| if lock_step { serde_json::Value::Null } else { v };
+    let clocked = |v: serde_json::Value| {
+        if lock_step {
+            serde_json::Value::Null
+        } else {
+            v
+        }
+    };
     let summary = json!({
         "mode": if lock_step { "lock-step" } else { "clocked" },
         "model": scenario.model.name(),

@@ -78,9 +78,28 @@ pub fn parse_values(values: Option<&str>, range: Option<&str>) -> Result<Vec<f64
     if n == 1 {
         return Ok(vec![a]);
     }
+    // start + i·step, rounded to the decimals that start, stop and step
+    // need, so 0.8:1.8:6 gives 1.2, not 1.2000000000000002.
+    let step = (b - a) / (n - 1) as f64;
+    let places = decimals(a).max(decimals(b)).max(decimals(step));
     Ok((0..n)
-        .map(|i| a + (b - a) * i as f64 / (n - 1) as f64)
+        .map(|i| round_to(a + step * i as f64, places))
         .collect())
+}
+
+/// Most decimals `range_values` keeps (beyond, a value is printed as computed).
+const MAX_DECIMALS: usize = 12;
+
+/// Decimals `x` needs, at most `MAX_DECIMALS`: 0.25 needs 2, 1/3 needs them all.
+fn decimals(x: f64) -> usize {
+    (0..=MAX_DECIMALS)
+        .find(|&d| (round_to(x, d) - x).abs() <= 1e-12 * x.abs().max(1e-300))
+        .unwrap_or(MAX_DECIMALS)
+}
+
+/// `x` rounded to `places` decimals, as the `f64` nearest to that decimal.
+fn round_to(x: f64, places: usize) -> f64 {
+    format!("{x:.places$}").parse().unwrap_or(x)
 }
 
 /// Run `scenario` with `model` to its end and measure every figure of merit.
@@ -100,8 +119,20 @@ pub fn run_one(model: &Model, scenario: &Scenario, progress: &ProgressBar) -> Re
     Ok(extremes.figures())
 }
 
+/// `--param wings`: the wings are a switch, not a number.
+fn refuse_switch(name: &str) -> Result<()> {
+    if name == "wings" {
+        bail!(
+            "--param wings: the wings are a switch (on or off), not a number to sweep; \
+             run the sweep once without and once with --wings"
+        );
+    }
+    Ok(())
+}
+
 /// The base parameters with `name` set to `value`, validated.
 fn with_value(base: &Params, name: &str, value: f64) -> Result<Params> {
+    refuse_switch(name)?;
     let mut p = *base;
     p.set(name, value)
         .map_err(|_| anyhow!("--param `{name}`: {}", unknown_reason(name)))?;
@@ -117,6 +148,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
         duration: args.duration,
         ..Overrides::default()
     })?;
+    refuse_switch(&args.param)?;
     if base.get(&args.param).is_none() {
         bail!("--param `{}`: {}", args.param, unknown_reason(&args.param));
     }
@@ -311,6 +343,17 @@ mod tests {
             [1000.0, 1250.0, 1500.0, 1750.0, 2000.0]
         );
         assert_eq!(parse_values(None, Some("-1:1:1")).unwrap(), [-1.0]);
+        let v = parse_values(None, Some("0.8:1.8:6")).unwrap();
+        assert_eq!(v, [0.8, 1.0, 1.2, 1.4, 1.6, 1.8]);
+        assert_eq!(format!("{}", v[2]), "1.2");
+        let v = parse_values(None, Some("1e-5:3e-5:3")).unwrap();
+        assert_eq!(v, [1e-5, 2e-5, 3e-5]);
+        let v = parse_values(None, Some("0:1:4")).unwrap();
+        assert!((v[1] - 1.0 / 3.0).abs() < 1e-11, "{v:?}");
+        assert!(refuse_switch("wings")
+            .unwrap_err()
+            .to_string()
+            .contains("--wings"));
         assert!(parse_values(None, Some("1:2")).is_err());
         assert!(parse_values(None, Some("1:2:0")).is_err());
         assert!(parse_values(Some("a"), None).is_err());

@@ -200,7 +200,10 @@ mod tests {
         assert!(!g.offer(&torque(5, 13.0), 0), "backwards");
         assert!(!g.offer(&torque(6, 13.0), 0), "repeated");
         assert_eq!(g.out_of_order, 3);
-        assert_eq!(g.select(MS, &scen), (Input::rear_torque(12.0), Source::Client, 6));
+        assert_eq!(
+            g.select(MS, &scen),
+            (Input::rear_torque(12.0), Source::Client, 6)
+        );
         // A restarted client counts from 1 again.
         assert!(g.offer(&torque(1, 14.0), 2 * MS));
         assert!(g.offer(&torque(2, 15.0), 2 * MS));

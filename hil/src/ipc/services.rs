@@ -278,11 +278,7 @@ pub fn step_service(
 
 /// Process ids of the state publishers of `service` (the model serving the prefix).
 pub fn model_pids(
-    service: &iceoryx2::service::port_factory::publish_subscribe::PortFactory<
-        Ipc,
-        StateSample,
-        (),
-    >,
+    service: &iceoryx2::service::port_factory::publish_subscribe::PortFactory<Ipc, StateSample, ()>,
 ) -> Vec<i32> {
     use iceoryx2::service::port_factory::PortFactory;
     let mut pids = Vec::new();
@@ -320,7 +316,10 @@ impl ModelPorts {
                     "service prefix `{}` is already served by a running model (pid {}); \
                      stop it or choose another --service-prefix",
                     names.prefix,
-                    pids.iter().map(|p| p.to_string()).collect::<Vec<_>>().join(", ")
+                    pids.iter()
+                        .map(|p| p.to_string())
+                        .collect::<Vec<_>>()
+                        .join(", ")
                 ),
             }
         })?;
@@ -363,12 +362,22 @@ mod tests {
         let dir = Path::new("/tmp/iceoryx2/");
         // After a root run: root:root 0750, and a normal user.
         let why = permission_problem(dir, 0, 0, 0o40750, 1000, 1000).unwrap();
-        for part in ["/tmp/iceoryx2", "uid 0", "0750", "uid 1000", "rm -rf", "same user"] {
+        for part in [
+            "/tmp/iceoryx2",
+            "uid 0",
+            "0750",
+            "uid 1000",
+            "rm -rf",
+            "same user",
+        ] {
             assert!(why.contains(part), "{why}");
         }
         // Root may, the owner may, and a world-writable sticky folder is fine.
         assert_eq!(permission_problem(dir, 0, 0, 0o40750, 0, 0), None);
-        assert_eq!(permission_problem(dir, 1000, 1000, 0o40750, 1000, 1000), None);
+        assert_eq!(
+            permission_problem(dir, 1000, 1000, 0o40750, 1000, 1000),
+            None
+        );
         assert_eq!(permission_problem(dir, 0, 0, 0o41777, 1000, 1000), None);
         // A member of the group without write permission may not.
         assert!(permission_problem(dir, 0, 50, 0o40750, 1000, 50).is_some());

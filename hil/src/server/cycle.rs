@@ -6,8 +6,7 @@
 use crate::ipc::gate::{InputGate, Source};
 use crate::ipc::payload::{
     StateSample, StepRequest, FLAG_CLIENT_INPUT, FLAG_FAIL_SAFE, FLAG_INPUT_REJECTED,
-    FLAG_LOCK_STEP, FLAG_REQUEST_REJECTED, FLAG_STEP_ERROR, FLAG_STOPPING,
-    MAX_STEPS_PER_REQUEST,
+    FLAG_LOCK_STEP, FLAG_REQUEST_REJECTED, FLAG_STEP_ERROR, FLAG_STOPPING, MAX_STEPS_PER_REQUEST,
 };
 use crate::ipc::services::{ModelPorts, StepServer};
 use crate::rt::clock::now_ns;

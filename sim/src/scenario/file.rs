@@ -280,7 +280,9 @@ impl Scenario {
         let file: ScenarioFile = toml::from_str(text).map_err(|e| {
             let msg = e.to_string().trim_end().to_string();
             if crate::paramfile::looks_like_params(text) {
-                anyhow!("this looks like a parameter file, not a scenario file; use --params\n{msg}")
+                anyhow!(
+                    "this looks like a parameter file, not a scenario file; use --params\n{msg}"
+                )
             } else if let Some(inner) = shape_error(text) {
                 anyhow!("{}", with_suggestion(&inner))
             } else {
@@ -382,7 +384,10 @@ impl Scenario {
 /// A serde "unknown field `x`, expected one of `a`, `b`" (or "unknown
 /// variant") message with the nearest expected name added.
 fn with_suggestion(msg: &str) -> String {
-    let Some(at) = msg.find("unknown field `").or_else(|| msg.find("unknown variant `")) else {
+    let Some(at) = msg
+        .find("unknown field `")
+        .or_else(|| msg.find("unknown variant `"))
+    else {
         return msg.to_string();
     };
     let rest = &msg[at..];
@@ -538,7 +543,10 @@ mod tests {
     fn a_run_of_more_than_a_billion_steps_is_refused_naming_the_key() {
         let text = MINIMAL.replace("duration = 2.0", "duration = 2.0\ndt = 5e-324");
         let err = format!("{:#}", Scenario::from_toml(&text, "x").unwrap_err());
-        assert!(err.contains("`dt`") && err.contains("5e-324") && err.contains("1e9"), "{err}");
+        assert!(
+            err.contains("`dt`") && err.contains("5e-324") && err.contains("1e9"),
+            "{err}"
+        );
         let text = MINIMAL.replace("duration = 2.0", "duration = 1e12");
         let err = format!("{:#}", Scenario::from_toml(&text, "x").unwrap_err());
         assert!(err.contains("`duration`") && err.contains("1e9"), "{err}");
@@ -555,9 +563,8 @@ mod tests {
 
     #[test]
     fn a_road_beyond_the_input_limits_is_refused_before_the_run() {
-        let text = format!(
-            "{MINIMAL}[road]\nkind = \"sinusoid\"\namplitude = 1.5\nwavelength = 4.0\n"
-        );
+        let text =
+            format!("{MINIMAL}[road]\nkind = \"sinusoid\"\namplitude = 1.5\nwavelength = 4.0\n");
         let err = format!("{:#}", Scenario::from_toml(&text, "x").unwrap_err());
         assert!(
             err.contains("`road`") && err.contains("`amplitude` = 1.5") && err.contains("1 m"),
@@ -584,7 +591,10 @@ mod tests {
             "{:#}",
             Scenario::from_toml("m_f = 120.0\nk_s_r = 1600.0\n", "x").unwrap_err()
         );
-        assert!(err.contains("parameter file") && err.contains("--params"), "{err}");
+        assert!(
+            err.contains("parameter file") && err.contains("--params"),
+            "{err}"
+        );
     }
 
     #[test]
@@ -593,10 +603,16 @@ mod tests {
             "{MINIMAL}[road]\nkind = \"bump\"\nheight = \"high\"\nlength = 1.0\nposition = 2.0\n"
         );
         let err = format!("{:#}", Scenario::from_toml(&text, "x").unwrap_err());
-        assert!(err.contains("[road] (kind = \"bump\")") && err.contains("height = \"high\""), "{err}");
+        assert!(
+            err.contains("[road] (kind = \"bump\")") && err.contains("height = \"high\""),
+            "{err}"
+        );
         let text = MINIMAL.replace("torque = [0.0, 300.0]", "torque = [0.0]");
         let err = format!("{:#}", Scenario::from_toml(&text, "x").unwrap_err());
-        assert!(err.contains("[drive]") && err.contains("torque = [0.0]"), "{err}");
+        assert!(
+            err.contains("[drive]") && err.contains("torque = [0.0]"),
+            "{err}"
+        );
         let text = format!("{MINIMAL}[road]\nkind = \"sinusoid\"\namplitude = 0.01\n");
         let err = format!("{:#}", Scenario::from_toml(&text, "x").unwrap_err());
         assert!(err.contains("`wavelength`"), "{err}");

@@ -243,7 +243,10 @@ impl RandomRoad {
 
     /// Largest |height| of the generated profile [m].
     pub fn max_abs_height(&self) -> f64 {
-        self.table.points().map(|(_, h)| h.abs()).fold(0.0, f64::max)
+        self.table
+            .points()
+            .map(|(_, h)| h.abs())
+            .fold(0.0, f64::max)
     }
 
     /// The settings it was generated from.

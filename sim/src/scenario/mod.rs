@@ -111,9 +111,13 @@ impl Scenario {
         if let Some(kind) = o.model {
             self.model = kind;
         }
-        self.step
-            .validate()
-            .map_err(|e| anyhow::anyhow!("--dt/--substeps: {e}"))?;
+        self.step.validate().map_err(|e| {
+            anyhow::anyhow!(
+                "--dt/--substeps: {e} (got dt = {} s, substeps = {})",
+                self.step.dt,
+                self.step.substeps
+            )
+        })?;
         self.check_steps().map_err(|e| {
             let opt = match (o.duration.is_some(), o.dt.is_some()) {
                 (true, false) => "--duration",

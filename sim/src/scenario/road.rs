@@ -89,13 +89,16 @@ impl Road {
             Road::Sinusoid { amplitude, .. } => ("amplitude", *amplitude),
             Road::Table(t) => (
                 "points",
-                t.points().map(|(_, h)| h).fold(0.0, |m: f64, h| {
-                    if h.abs() > m.abs() {
-                        h
-                    } else {
-                        m
-                    }
-                }),
+                t.points().map(|(_, h)| h).fold(
+                    0.0,
+                    |m: f64, h| {
+                        if h.abs() > m.abs() {
+                            h
+                        } else {
+                            m
+                        }
+                    },
+                ),
             ),
             Road::Random(r) => ("class", r.max_abs_height()),
         };
