@@ -315,7 +315,7 @@ fn fuzzed_step_requests_are_all_answered_and_the_state_stays_finite() {
                 road_rate: [rng.small(), rng.small()],
             },
             steps,
-            reserved: if rng.next() % 8 == 0 {
+            reserved: if rng.next().is_multiple_of(8) {
                 rng.next() as u32
             } else {
                 0

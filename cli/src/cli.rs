@@ -89,6 +89,17 @@ pub(crate) fn command() -> clap::Command {
     allow_negative(Cli::command())
 }
 
+/// Die quietly on a closed pipe (`halfcar ... | head`) like other Unix
+/// tools, instead of Rust's default of ignoring SIGPIPE and panicking in
+/// `println!`.
+fn restore_default_sigpipe() {
+    // SAFETY: resetting a signal disposition to its default before any
+    // thread is started has no memory-safety preconditions.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -133,16 +144,5 @@ mod tests {
                 }
             }
         }
-    }
-}
-
-/// Die quietly on a closed pipe (`halfcar ... | head`) like other Unix
-/// tools, instead of Rust's default of ignoring SIGPIPE and panicking in
-/// `println!`.
-fn restore_default_sigpipe() {
-    // SAFETY: resetting a signal disposition to its default before any
-    // thread is started has no memory-safety preconditions.
-    unsafe {
-        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
 }

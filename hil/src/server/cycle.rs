@@ -197,8 +197,8 @@ impl<'q> Cycle<'q> {
             }
             let compute = now_ns() - t0;
             self.stats.compute.record(compute);
-            if taken > 0 {
-                self.stats.step_compute.record(compute / taken);
+            if let Some(per_step) = compute.checked_div(taken) {
+                self.stats.step_compute.record(per_step);
             }
         }
         self.sample.flags = flags;
