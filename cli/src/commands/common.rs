@@ -41,7 +41,8 @@ impl ModelArgs {
 /// Step settings a command may put over the scenario's.
 #[derive(clap::Args, Debug, Clone, Default)]
 pub struct StepArgs {
-    /// Model step [s] (default: the scenario's, 0.001 built in).
+    /// Model step [s] (default: the scenario's, 0.001 built in); a run may take
+    /// at most 1e9 steps (duration / dt).
     #[arg(long, allow_negative_numbers = true)]
     pub dt: Option<f64>,
     /// Integrator: rk4, semi-implicit-euler, linearly-implicit-euler (default: the scenario's).

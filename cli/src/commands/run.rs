@@ -29,7 +29,7 @@ pub struct Args {
     /// Loop rate [Hz] (default: 1 / (dt · steps-per-period), 1 kHz for the built-in scenario).
     #[arg(long)]
     pub rate: Option<f64>,
-    /// Model steps per period.
+    /// Model steps per period (1–10000).
     #[arg(long, default_value_t = 1)]
     pub steps_per_period: u32,
     #[command(flatten)]
@@ -68,7 +68,9 @@ pub struct Args {
     /// Go fail-safe (torques zero) when no valid client input came for this long [ms].
     #[arg(long, default_value_t = 100.0)]
     pub input_timeout: f64,
-    /// Lock-step: serve step requests; time advances only when a client asks.
+    /// Lock-step: serve step requests; time advances only when a client asks
+    /// (at most 10000 steps per request; larger requests are refused, flagged
+    /// and counted). One model per --service-prefix.
     #[arg(long)]
     pub lock_step: bool,
     /// Log every model step to this CSV (written by a separate thread).
