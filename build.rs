@@ -8,6 +8,7 @@
 //! | `has_cc` | a C compiler `cc` |
 //! | `has_fmpy` | `python3` with FMPy |
 //! | `has_py_iceoryx2` | `python3` with the `iceoryx2` package |
+//! | `has_py_mcap` | `python3` with the `mcap` package |
 //!
 //! Under CI (`CI` set) every cfg is on: `.ci/run` installs the tools first,
 //! and a tool that is still missing makes its tests fail. After installing
@@ -55,6 +56,7 @@ fn main() {
             "has_py_iceoryx2",
             runs("python3", &["-c", "import iceoryx2"]),
         ),
+        ("has_py_mcap", runs("python3", &["-c", "import mcap"])),
     ];
     for (cfg, found) in probes {
         println!("cargo::rustc-check-cfg=cfg({cfg})");

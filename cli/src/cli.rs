@@ -19,6 +19,8 @@ pub enum Command {
     Run(commands::run::Args),
     /// Talk to a running model: monitor the state, drive it, or step it in lock-step.
     Client(commands::client::Args),
+    /// Record a running model (or a replay) from outside to an MCAP file.
+    Record(commands::record::Args),
     /// Run the scenario offline, as fast as possible (default: the 300 N·m standing start).
     Simulate(commands::simulate::Args),
     /// Find the static equilibrium and judge its stability.
@@ -52,6 +54,7 @@ pub(crate) fn main() -> ExitCode {
         Command::Frf(args) => commands::frf::run(args),
         Command::Run(args) => commands::run::run(args),
         Command::Client(args) => commands::client::run(args),
+        Command::Record(args) => commands::record::run(args),
     };
     match result {
         Ok(code) => code,

@@ -10,12 +10,14 @@
 //!   and their settings in one place (`services`), client-input checks and
 //!   the fail-safe (`gate`);
 //! - `server`: the clocked and the lock-step loops (`server::serve`) and the
-//!   body of one period (`server::cycle`).
+//!   body of one period (`server::cycle`);
+//! - `recording`: a served model recorded to MCAP off the real-time thread.
 //!
 //! Layering: this crate uses `halfcar-core` and `halfcar-sim` (scenarios
 //! for the input of an unattended run) and never the command line or the
 //! pictures (see ARCHITECTURE.md).
 
 pub mod ipc;
+pub mod recording;
 pub mod rt;
 pub mod server;

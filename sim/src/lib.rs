@@ -11,7 +11,8 @@
 //!   crossing, the figures of merit of a sweep, progress);
 //! - `trace` and `record`: what a run keeps — a bounded trace for pictures
 //!   and CSV rows streamed to disk;
-//! - `output`: output folders whose files appear only when complete.
+//! - `output`: output folders whose files appear only when complete;
+//! - `recording`: runs recorded to MCAP files (docs/recording.md) and read back.
 //!
 //! Nothing here draws, parses a command line or talks to other processes
 //! (those live in the `halfcar` binary and in `halfcar-hil`).
@@ -19,6 +20,7 @@
 pub mod output;
 pub mod paramfile;
 pub mod record;
+pub mod recording;
 pub mod run;
 pub mod scenario;
 pub mod setup;

@@ -8,6 +8,7 @@ pub mod inspect;
 pub mod linearize;
 pub mod modes;
 pub mod params;
+pub mod record;
 pub mod run;
 pub mod simulate;
 pub mod sweep;

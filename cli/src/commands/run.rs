@@ -10,6 +10,7 @@ use anyhow::{bail, Result};
 use halfcar_core::{Plant, PlantKind};
 use halfcar_hil::ipc::payload::{StateSample, FLAG_FAIL_SAFE};
 use halfcar_hil::ipc::services::{self, Names};
+use halfcar_hil::recording::{LiveRecording, LiveSummary};
 use halfcar_hil::rt::clock::now_ns;
 use halfcar_hil::rt::pacer::OverrunPolicy;
 use halfcar_hil::rt::stats::Summary;
@@ -74,6 +75,10 @@ pub struct Args {
     /// Log every model step to this CSV (written by a separate thread).
     #[arg(long)]
     pub csv: Option<PathBuf>,
+    /// Record every model step, the client inputs and events to this MCAP
+    /// file (docs/recording.md; written by a separate thread, never waited for).
+    #[arg(long, value_name = "FILE.mcap")]
+    pub record: Option<PathBuf>,
     /// Print the summary as JSON on stdout.
     #[arg(long)]
     pub json: bool,
@@ -162,7 +167,7 @@ impl Args {
             cpu: self.cpu,
             lock_memory: !self.no_mlock,
             hold_dma_latency: !self.no_dma_latency,
-            log_every_step: self.csv.is_some(),
+            log_every_step: self.csv.is_some() || self.record.is_some(),
         })
     }
 }
@@ -170,6 +175,7 @@ impl Args {
 /// The slow side of a served run: CSV rows and the status line.
 struct Shown {
     csv: Option<CsvRows>,
+    recording: Option<LiveRecording>,
     quiet: bool,
     latest: Option<StateSample>,
     last_status: u64,
@@ -180,11 +186,17 @@ impl SampleSink for Shown {
         if let Some(csv) = self.csv.as_mut() {
             csv.push(&sample.row())?;
         }
+        if let Some(r) = self.recording.as_mut() {
+            r.sample(sample)?;
+        }
         self.latest = Some(*sample);
         Ok(())
     }
 
     fn tick(&mut self) -> Result<()> {
+        if let Some(r) = self.recording.as_mut() {
+            r.tick()?;
+        }
         let now = now_ns();
         if !self.quiet && now - self.last_status >= 500_000_000 {
             self.last_status = now;
@@ -200,11 +212,27 @@ pub fn run(args: Args) -> Result<ExitCode> {
     let mut setup = args.model.load()?;
     args.apply(&mut setup.scenario)?;
     let settings = args.settings(&setup.scenario)?;
+    let recording = match &args.record {
+        Some(path) => Some(super::record::live_recording(
+            path,
+            "run",
+            &setup,
+            &args.model.sources(),
+            &args.service_prefix,
+            &[
+                ("rate_hz", format!("{:?}", args.rate(&setup.scenario))),
+                ("steps_per_period", args.steps_per_period.to_string()),
+                ("lock_step", args.lock_step.to_string()),
+            ],
+        )?),
+        None => None,
+    };
     let (scenario, model) = (&setup.scenario, setup.model);
     let plant = plant_for(&model, scenario)?;
     let input0 = scenario.input(&model, 0.0, plant.state());
     let mut shown = Shown {
         csv: args.csv.as_deref().map(CsvRows::create).transpose()?,
+        recording,
         quiet: args.quiet,
         latest: None,
         last_status: now_ns(),
@@ -213,7 +241,12 @@ pub fn run(args: Args) -> Result<ExitCode> {
     if let Some(csv) = shown.csv.take() {
         csv.finish()?;
     }
-    summarize(&args, scenario, &settings, &report)
+    let recorded = shown
+        .recording
+        .take()
+        .map(LiveRecording::finish)
+        .transpose()?;
+    summarize(&args, scenario, &settings, &report, recorded.as_ref())
 }
 
 /// One status line: time, speed, pitch, tire loads, overruns, fail-safe.
@@ -237,6 +270,7 @@ fn summarize(
     scenario: &Scenario,
     settings: &server::Settings,
     r: &Report,
+    recorded: Option<&LiveSummary>,
 ) -> Result<ExitCode> {
     let rate_hz = 1e9 / settings.period_ns as f64;
     let (wake, compute, publish): (Summary, Summary, Summary) = (
@@ -274,6 +308,7 @@ fn summarize(
         "services": {
             "prefix": args.service_prefix,
         },
+        "recording": recorded.map(super::record::summary_json),
     });
     if args.json {
         println!("{}", serde_json::to_string_pretty(&summary)?);
@@ -302,6 +337,9 @@ fn summarize(
         );
         if r.stats.log_dropped > 0 {
             println!("log dropped     {} samples", r.stats.log_dropped);
+        }
+        if let Some(rec) = recorded {
+            println!("{}", super::record::summary_line(rec));
         }
     }
     Ok(ExitCode::SUCCESS)

@@ -7,6 +7,7 @@ use anyhow::Result;
 use halfcar_core::{Plant, PlantKind};
 use halfcar_sim::output::Staged;
 use halfcar_sim::record::Recorder;
+use halfcar_sim::recording::{run_metadata, McapObserver};
 use halfcar_sim::run::{plant_for, terminal_speed, Crossing, SPEED_80_KMH};
 use halfcar_sim::scenario::Overrides;
 use serde_json::json;
@@ -31,6 +32,10 @@ pub struct Args {
     /// Record every N-th step in the CSV (1 = all).
     #[arg(long, default_value_t = 1)]
     pub record_every: u64,
+    /// Also record the same rows to this MCAP file, with the run's metadata
+    /// (docs/recording.md).
+    #[arg(long, value_name = "FILE.mcap")]
+    pub record: Option<PathBuf>,
     /// Print a JSON summary instead of text.
     #[arg(long)]
     pub json: bool,
@@ -65,14 +70,26 @@ pub fn run(args: Args) -> Result<ExitCode> {
     let mut recorder = Recorder::new(steps, args.record_every, Some(&out.path(csv_name)))?;
     let mut crossing = Crossing::new(SPEED_80_KMH);
     let mut progress = Progress::new(steps, &scenario.name);
-    let stats = halfcar_sim::run(
-        &mut plant,
-        model,
-        scenario,
-        &mut [&mut recorder, &mut crossing, &mut progress],
-    )?;
+    let mut mcap = match &args.record {
+        Some(path) => {
+            let meta = run_metadata("simulate", &setup, &args.model.sources(), &[])?;
+            Some(McapObserver::create(path, steps, args.record_every, &meta)?)
+        }
+        None => None,
+    };
+    let mut observers: Vec<&mut dyn halfcar_sim::Observer> =
+        vec![&mut recorder, &mut crossing, &mut progress];
+    if let Some(m) = mcap.as_mut() {
+        observers.push(m);
+    }
+    let stats = halfcar_sim::run(&mut plant, model, scenario, &mut observers)?;
     progress.finish();
     recorder.finish()?;
+    let recording = mcap
+        .as_mut()
+        .map(McapObserver::finish)
+        .transpose()?
+        .flatten();
     let final_speed = plant.outputs().speed;
 
     let plot_start = Instant::now();
@@ -118,6 +135,9 @@ pub fn run(args: Args) -> Result<ExitCode> {
         "csv": csv,
         "pictures": pictures,
         "plot_time_s": plot_time,
+        "recording": recording.as_ref().map(|w| json!({
+            "file": w.path, "states": w.states, "chunks": w.chunks, "bytes": w.bytes,
+        })),
     });
     if args.json {
         print_json(&summary)?;
@@ -153,6 +173,14 @@ pub fn run(args: Args) -> Result<ExitCode> {
         stats.wall_time
     );
     println!("time series     {}", csv.display());
+    if let Some(w) = &recording {
+        println!(
+            "recording       {} ({} samples, {} bytes)",
+            w.path.display(),
+            w.states,
+            w.bytes
+        );
+    }
     if !pictures.is_empty() {
         println!(
             "pictures        {} files in {} ({plot_time:.2} s)",

@@ -1,0 +1,292 @@
+//! Live recordings (docs/recording.md): samples of a served model written
+//! to MCAP off the real-time thread. `LiveRecording` is fed on the thread
+//! that drains the loop's lock-free queue (`run --record`, a `SampleSink`)
+//! or on a subscriber's thread (`halfcar record`); it hands batches to the
+//! writer thread of `halfcar_sim::recording` and drops (and counts) rather
+//! than wait when the writer falls behind. Events are derived from
+//! consecutive samples; client inputs come from a subscriber of its own.
+
+use crate::ipc::payload::{StateSample, FLAG_CLIENT_INPUT, FLAG_FAIL_SAFE};
+use crate::ipc::services::{self, InputSubscriber, IpcNode, Names};
+use crate::rt::clock::now_ns;
+use anyhow::Result;
+use halfcar_core::record::ROW_LEN;
+use halfcar_core::{Input, Outputs, NQ, NS, NU, N_CHANNELS};
+use halfcar_sim::recording::{
+    Delivery, InputRecord, Item, LogClock, McapRecorder, StateRecord, Written,
+};
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// Node name of a recorder.
+pub const RECORD_NODE: &str = "halfcar-record";
+
+/// The recorded form of a sample.
+pub fn state_record(s: &StateSample) -> StateRecord {
+    StateRecord {
+        seq: s.seq,
+        monotonic_ns: s.monotonic_ns,
+        flags: s.flags,
+        input_seq: s.input_seq,
+        inputs_accepted: s.inputs_accepted,
+        inputs_rejected: s.inputs_rejected,
+        fail_safe_entries: s.fail_safe_entries,
+        overruns: s.overruns,
+        step_errors: s.step_errors,
+        row: s.row(),
+    }
+}
+
+/// The sample a record was made from (`monotonic_ns` as recorded).
+pub fn state_sample(r: &StateRecord) -> StateSample {
+    let row: &[f64; ROW_LEN] = &r.row;
+    let mut s = StateSample::ZERO;
+    s.seq = r.seq;
+    s.monotonic_ns = r.monotonic_ns;
+    s.flags = r.flags;
+    s.input_seq = r.input_seq;
+    s.inputs_accepted = r.inputs_accepted;
+    s.inputs_rejected = r.inputs_rejected;
+    s.fail_safe_entries = r.fail_safe_entries;
+    s.overruns = r.overruns;
+    s.step_errors = r.step_errors;
+    s.outputs.copy_from_slice(&row[..N_CHANNELS]);
+    let mut at = N_CHANNELS;
+    s.q.copy_from_slice(&row[at..at + NQ]);
+    at += NQ;
+    s.qd.copy_from_slice(&row[at..at + NQ]);
+    at += NQ;
+    s.s.copy_from_slice(&row[at..at + NS]);
+    at += NS;
+    s.input.copy_from_slice(&row[at..at + NU]);
+    s.time = s.outputs[Outputs::channel_index("time").unwrap_or(0)];
+    s.step = s.outputs[Outputs::channel_index("step").unwrap_or(1)] as u64;
+    s
+}
+
+/// Events seen between two consecutive samples.
+#[derive(Default)]
+pub struct EventDetector {
+    last: Option<StateSample>,
+}
+
+impl EventDetector {
+    /// The events `s` shows against the previous sample, as JSON.
+    pub fn events(&mut self, s: &StateSample) -> Vec<String> {
+        let mut out = Vec::new();
+        let ev = |kind: &str, count: u64| {
+            format!(
+                "{{\"seq\":{},\"time\":{:?},\"kind\":\"{kind}\",\"count\":{count}}}",
+                s.seq, s.time
+            )
+        };
+        if let Some(p) = &self.last {
+            let on = |f: u32| (p.flags & f != 0, s.flags & f != 0);
+            match on(FLAG_FAIL_SAFE) {
+                (false, true) => out.push(ev("fail_safe_entered", 1)),
+                (true, false) => out.push(ev("fail_safe_left", 1)),
+                _ => {}
+            }
+            match on(FLAG_CLIENT_INPUT) {
+                (false, true) => out.push(ev("client_input_started", 1)),
+                (true, false) => out.push(ev("client_input_stopped", 1)),
+                _ => {}
+            }
+            let more = |a: u64, b: u64| b.saturating_sub(a);
+            for (kind, n) in [
+                (
+                    "inputs_rejected",
+                    more(p.inputs_rejected, s.inputs_rejected),
+                ),
+                ("overruns", more(p.overruns, s.overruns)),
+                ("step_errors", more(p.step_errors, s.step_errors)),
+                ("samples_missed", more(p.seq + 1, s.seq)),
+            ] {
+                if n > 0 {
+                    out.push(ev(kind, n));
+                }
+            }
+        } else if s.flags & FLAG_FAIL_SAFE != 0 {
+            out.push(ev("fail_safe_entered", 1));
+        }
+        self.last = Some(*s);
+        out
+    }
+}
+
+/// Client inputs as the recorder receives them (a subscriber of its own
+/// to the input service, on the calling thread).
+pub struct InputTap {
+    _node: IpcNode,
+    sub: InputSubscriber,
+}
+
+impl InputTap {
+    /// Subscribe to `<prefix>/input` from a node named `node_name`.
+    pub fn open(names: &Names, node_name: &str) -> Result<InputTap> {
+        let node = services::node(node_name)?;
+        let sub = services::input_service(&node, names)?
+            .subscriber_builder()
+            .create()
+            .map_err(|e| anyhow::anyhow!("cannot subscribe to {}: {e:?}", names.input))?;
+        Ok(InputTap { _node: node, sub })
+    }
+
+    /// Inputs received since the last call, with their receive time.
+    fn drain(&self, mut each: impl FnMut(u64, InputRecord)) {
+        while let Ok(Some(s)) = self.sub.receive() {
+            let i = Input {
+                torque: s.torque,
+                road_height: s.road_height,
+                road_rate: s.road_rate,
+            };
+            each(
+                now_ns(),
+                InputRecord {
+                    seq: s.seq,
+                    values: i.to_array(),
+                },
+            );
+        }
+    }
+}
+
+/// What a live recording wrote and lost.
+#[derive(Clone, Debug, Default)]
+pub struct LiveSummary {
+    /// What the writer wrote.
+    pub written: Written,
+    /// Samples the writer's queue had no room for.
+    pub dropped: u64,
+    /// Gaps in the sample sequence numbers seen by the recorder (samples
+    /// that never reached it: the loop's queue or a subscriber buffer
+    /// overflowed, or the model published only one sample per period).
+    pub missed: u64,
+    /// First and last sequence number recorded.
+    pub seq_range: Option<(u64, u64)>,
+}
+
+/// A recording of a served model.
+pub struct LiveRecording {
+    recorder: McapRecorder,
+    events: EventDetector,
+    inputs: Option<InputTap>,
+    /// Input service still to subscribe to (at the first tick, when the
+    /// model has opened its services).
+    pending_inputs: Option<Names>,
+    missed: u64,
+    range: Option<(u64, u64)>,
+}
+
+impl LiveRecording {
+    /// Start recording to `path` with the run's `metadata`; with `inputs`,
+    /// the client inputs on those services too (subscribed at the first
+    /// `tick`; if that fails the recording goes on without them).
+    pub fn create(
+        path: &Path,
+        metadata: &BTreeMap<String, String>,
+        inputs: Option<Names>,
+    ) -> Result<LiveRecording> {
+        Ok(LiveRecording {
+            recorder: McapRecorder::create(path, metadata, LogClock::Monotonic, Delivery::Lossy)?,
+            events: EventDetector::default(),
+            inputs: None,
+            pending_inputs: inputs,
+            missed: 0,
+            range: None,
+        })
+    }
+
+    /// One sample (bounded work: a copy into the current batch).
+    pub fn sample(&mut self, s: &StateSample) -> Result<()> {
+        if let Some((first, last)) = self.range {
+            self.missed += s.seq.saturating_sub(last + 1);
+            self.range = Some((first, s.seq));
+        } else {
+            self.range = Some((s.seq, s.seq));
+        }
+        for json in self.events.events(s) {
+            self.recorder.push(Item::Event {
+                log_ns: s.monotonic_ns,
+                time: s.time,
+                json,
+            })?;
+        }
+        self.recorder.push(Item::State(state_record(s)))
+    }
+
+    /// Regularly: take the client inputs that came, hand a partial batch over.
+    pub fn tick(&mut self) -> Result<()> {
+        if let Some(names) = self.pending_inputs.take() {
+            match InputTap::open(&names, RECORD_NODE) {
+                Ok(tap) => self.inputs = Some(tap),
+                Err(e) => eprintln!("halfcar: warning: recording without client inputs: {e:#}"),
+            }
+        }
+        let mut got = Vec::new();
+        if let Some(tap) = &self.inputs {
+            tap.drain(|log_ns, input| got.push(Item::Input { log_ns, input }));
+        }
+        for item in got {
+            self.recorder.push(item)?;
+        }
+        self.recorder.tick()
+    }
+
+    /// Samples dropped so far (the writer was behind).
+    pub fn dropped(&self) -> u64 {
+        self.recorder.dropped()
+    }
+
+    /// Close the file; what was written and lost.
+    pub fn finish(mut self) -> Result<LiveSummary> {
+        self.tick()?;
+        let (missed, seq_range) = (self.missed, self.range);
+        let written = self.recorder.finish()?;
+        Ok(LiveSummary {
+            dropped: written.dropped,
+            written,
+            missed,
+            seq_range,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_record_gives_back_the_sample_it_was_made_from() {
+        let mut s = StateSample::ZERO;
+        s.seq = 4;
+        s.step = 3;
+        s.time = 0.003;
+        s.outputs[0] = 0.003;
+        s.outputs[1] = 3.0;
+        s.q[2] = 0.25;
+        s.qd[10] = -1.5;
+        s.s[1] = 2.0;
+        s.input[5] = 0.125;
+        s.flags = FLAG_FAIL_SAFE;
+        s.overruns = 2;
+        s.monotonic_ns = 99;
+        assert_eq!(state_sample(&state_record(&s)), s);
+    }
+
+    #[test]
+    fn events_follow_flags_and_counters() {
+        let mut d = EventDetector::default();
+        let mut s = StateSample::ZERO;
+        s.seq = 1;
+        assert!(d.events(&s).is_empty());
+        s.seq = 3;
+        s.flags = FLAG_FAIL_SAFE;
+        s.inputs_rejected = 2;
+        let e = d.events(&s);
+        assert_eq!(e.len(), 3, "{e:?}");
+        assert!(e[0].contains("fail_safe_entered"));
+        assert!(e[1].contains("\"inputs_rejected\",\"count\":2"));
+        assert!(e[2].contains("samples_missed"));
+    }
+}

@@ -1,0 +1,357 @@
+//! The messages of a recording, byte for byte (docs/recording.md).
+//!
+//! `/halfcar/state` and `/halfcar/input` are little-endian plain CDR
+//! (`cdr` message encoding, an `omgidl` schema), so Foxglove decodes them
+//! and a reader without any IDL tooling unpacks them with one fixed format
+//! (Python: `struct.unpack_from(channel.metadata["struct"], data)`): four
+//! bytes of encapsulation header, then naturally aligned `u64`/`u32`/`f64`
+//! fields. Every `f64` is stored as its bits, so a recording holds exactly
+//! the numbers of the CSV of the same run. `/halfcar/event` is JSON.
+
+use halfcar_core::record::{COLUMNS, ROW_LEN};
+
+/// Topic of the published state (one message per recorded sample).
+pub const STATE_TOPIC: &str = "/halfcar/state";
+/// Topic of the inputs clients sent (as the recorder received them).
+pub const INPUT_TOPIC: &str = "/halfcar/input";
+/// Topic of the events (fail-safe entered or left, rejected inputs, …).
+pub const EVENT_TOPIC: &str = "/halfcar/event";
+/// Name of the metadata record that describes the run.
+pub const METADATA_NAME: &str = "halfcar";
+/// Schema (root type) names.
+pub const STATE_SCHEMA: &str = "halfcar::State";
+/// Schema of `/halfcar/input`.
+pub const INPUT_SCHEMA: &str = "halfcar::Input";
+/// Schema of `/halfcar/event`.
+pub const EVENT_SCHEMA: &str = "halfcar::Event";
+
+/// Plain CDR, little endian (XCDR1 `CDR_LE`): the encapsulation header.
+pub const CDR_LE: [u8; 4] = [0x00, 0x01, 0x00, 0x00];
+
+/// The fields of a state message before the record row: name, IDL type,
+/// unit and what it is.
+pub const STATE_HEADER: [(&str, &str, &str, &str); 10] = [
+    (
+        "seq",
+        "uint64",
+        "1",
+        "published samples since the model started (1, 2, ...)",
+    ),
+    (
+        "monotonic_ns",
+        "uint64",
+        "ns",
+        "CLOCK_MONOTONIC when the model wrote the sample (0 offline)",
+    ),
+    ("flags", "uint32", "1", "FLAG_* bits of docs/ipc.md"),
+    ("reserved", "uint32", "1", "0"),
+    (
+        "input_seq",
+        "uint64",
+        "1",
+        "sequence number of the client input in use (0: none)",
+    ),
+    (
+        "inputs_accepted",
+        "uint64",
+        "1",
+        "client inputs accepted so far",
+    ),
+    (
+        "inputs_rejected",
+        "uint64",
+        "1",
+        "client inputs rejected so far",
+    ),
+    (
+        "fail_safe_entries",
+        "uint64",
+        "1",
+        "times the loop entered fail-safe",
+    ),
+    ("overruns", "uint64", "1", "loop overruns so far"),
+    ("step_errors", "uint64", "1", "refused model steps so far"),
+];
+
+/// Bytes of the fields before the row.
+const HEADER_BYTES: usize = 72;
+
+/// Bytes of one state message.
+pub const STATE_BYTES: usize = CDR_LE.len() + HEADER_BYTES + 8 * ROW_LEN;
+
+/// Bytes of one input message.
+pub const INPUT_BYTES: usize = CDR_LE.len() + 8 + 6 * 8;
+
+/// The fields of an input message: name, unit.
+pub const INPUT_FIELDS: [(&str, &str); 7] = [
+    ("seq", "1"),
+    ("T_F", "N*m"),
+    ("T_R", "N*m"),
+    ("eta_F", "m"),
+    ("eta_R", "m"),
+    ("eta_dot_F", "m/s"),
+    ("eta_dot_R", "m/s"),
+];
+
+/// One recorded state: the sample's counters and the record row
+/// (`halfcar_core::record::COLUMNS` order: channels, q, q̇, s, u).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StateRecord {
+    pub seq: u64,
+    pub monotonic_ns: u64,
+    pub flags: u32,
+    pub input_seq: u64,
+    pub inputs_accepted: u64,
+    pub inputs_rejected: u64,
+    pub fail_safe_entries: u64,
+    pub overruns: u64,
+    pub step_errors: u64,
+    pub row: [f64; ROW_LEN],
+}
+
+impl StateRecord {
+    /// A record of `row` alone (an offline run: no counters, no clock).
+    pub fn offline(seq: u64, row: [f64; ROW_LEN]) -> StateRecord {
+        StateRecord {
+            seq,
+            monotonic_ns: 0,
+            flags: 0,
+            input_seq: 0,
+            inputs_accepted: 0,
+            inputs_rejected: 0,
+            fail_safe_entries: 0,
+            overruns: 0,
+            step_errors: 0,
+            row,
+        }
+    }
+
+    /// Simulated time [s] (the `time` column).
+    pub fn time(&self) -> f64 {
+        self.row[0]
+    }
+
+    /// The message bytes.
+    pub fn encode(&self, out: &mut [u8; STATE_BYTES]) {
+        out[..4].copy_from_slice(&CDR_LE);
+        let words = [
+            self.seq,
+            self.monotonic_ns,
+            self.flags as u64, // flags (low half) and reserved (high half, 0)
+            self.input_seq,
+            self.inputs_accepted,
+            self.inputs_rejected,
+            self.fail_safe_entries,
+            self.overruns,
+            self.step_errors,
+        ];
+        for (i, w) in words.iter().enumerate() {
+            out[4 + 8 * i..12 + 8 * i].copy_from_slice(&w.to_le_bytes());
+        }
+        let base = CDR_LE.len() + HEADER_BYTES;
+        for (i, v) in self.row.iter().enumerate() {
+            out[base + 8 * i..base + 8 * i + 8].copy_from_slice(&v.to_le_bytes());
+        }
+    }
+
+    /// From message bytes; `None` if they are not a state message.
+    pub fn decode(data: &[u8]) -> Option<StateRecord> {
+        if data.len() != STATE_BYTES || data[..4] != CDR_LE {
+            return None;
+        }
+        let word = |i: usize| u64::from_le_bytes(data[4 + 8 * i..12 + 8 * i].try_into().unwrap());
+        let base = CDR_LE.len() + HEADER_BYTES;
+        let mut row = [0.0; ROW_LEN];
+        for (i, v) in row.iter_mut().enumerate() {
+            *v = f64::from_le_bytes(data[base + 8 * i..base + 8 * i + 8].try_into().unwrap());
+        }
+        Some(StateRecord {
+            seq: word(0),
+            monotonic_ns: word(1),
+            flags: word(2) as u32,
+            input_seq: word(3),
+            inputs_accepted: word(4),
+            inputs_rejected: word(5),
+            fail_safe_entries: word(6),
+            overruns: word(7),
+            step_errors: word(8),
+            row,
+        })
+    }
+}
+
+/// One client input as received: its sequence number and the six inputs
+/// (`T_F, T_R, eta_F, eta_R, η̇_F, η̇_R`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct InputRecord {
+    pub seq: u64,
+    pub values: [f64; 6],
+}
+
+impl InputRecord {
+    /// The message bytes.
+    pub fn encode(&self, out: &mut [u8; INPUT_BYTES]) {
+        out[..4].copy_from_slice(&CDR_LE);
+        out[4..12].copy_from_slice(&self.seq.to_le_bytes());
+        for (i, v) in self.values.iter().enumerate() {
+            out[12 + 8 * i..20 + 8 * i].copy_from_slice(&v.to_le_bytes());
+        }
+    }
+
+    /// From message bytes.
+    pub fn decode(data: &[u8]) -> Option<InputRecord> {
+        if data.len() != INPUT_BYTES || data[..4] != CDR_LE {
+            return None;
+        }
+        let mut values = [0.0; 6];
+        for (i, v) in values.iter_mut().enumerate() {
+            *v = f64::from_le_bytes(data[12 + 8 * i..20 + 8 * i].try_into().unwrap());
+        }
+        Some(InputRecord {
+            seq: u64::from_le_bytes(data[4..12].try_into().unwrap()),
+            values,
+        })
+    }
+}
+
+/// A record column's name as an IDL (and Python) identifier:
+/// `q.theta_f` → `q_theta_f`.
+pub fn field_name(full: &str) -> String {
+    full.replace('.', "_")
+}
+
+/// Full names of the record columns (`q.theta_f`, …).
+pub fn column_names() -> Vec<String> {
+    COLUMNS
+        .iter()
+        .map(|c| format!("{}{}", c.group.prefix(), c.name))
+        .collect()
+}
+
+/// Python `struct` format of a state message (the CDR header skipped).
+pub fn state_struct() -> String {
+    format!("<4xQQIIQQQQQQ{ROW_LEN}d")
+}
+
+/// Python `struct` format of an input message.
+pub fn input_struct() -> String {
+    "<4xQ6d".to_string()
+}
+
+/// Field names of a state message, in `state_struct` order.
+pub fn state_fields() -> Vec<String> {
+    STATE_HEADER
+        .iter()
+        .map(|f| f.0.to_string())
+        .chain(column_names().iter().map(|n| field_name(n)))
+        .collect()
+}
+
+/// Units of the fields of a state message, in `state_fields` order.
+pub fn state_units() -> Vec<&'static str> {
+    STATE_HEADER
+        .iter()
+        .map(|f| f.2)
+        .chain(COLUMNS.iter().map(|c| c.unit))
+        .collect()
+}
+
+/// The OMG IDL of a state message; units and meanings in comments.
+pub fn state_idl() -> String {
+    let mut s = String::from(
+        "// One recorded sample of halfcar (docs/recording.md). Plain CDR, little endian.\n\
+         module halfcar {\n  struct State {\n",
+    );
+    for (name, ty, unit, what) in STATE_HEADER {
+        s.push_str(&format!("    {ty} {name}; // [{unit}] {what}\n"));
+    }
+    for (c, full) in COLUMNS.iter().zip(column_names()) {
+        s.push_str(&format!(
+            "    double {}; // [{}] {full}\n",
+            field_name(&full),
+            c.unit
+        ));
+    }
+    s.push_str("  };\n};\n");
+    s
+}
+
+/// The OMG IDL of an input message.
+pub fn input_idl() -> String {
+    let mut s = String::from(
+        "// A client input as received by the recorder. Plain CDR, little endian.\n\
+         module halfcar {\n  struct Input {\n",
+    );
+    for (i, (name, unit)) in INPUT_FIELDS.iter().enumerate() {
+        let ty = if i == 0 { "uint64" } else { "double" };
+        s.push_str(&format!("    {ty} {name}; // [{unit}]\n"));
+    }
+    s.push_str("  };\n};\n");
+    s
+}
+
+/// The JSON Schema of an event message.
+pub const EVENT_JSON_SCHEMA: &str = r#"{
+  "title": "halfcar::Event",
+  "description": "Something that happened in the loop, derived from consecutive samples",
+  "type": "object",
+  "properties": {
+    "seq": {"type": "integer", "description": "sample at which it was seen"},
+    "time": {"type": "number", "description": "simulated time [s]"},
+    "kind": {"type": "string", "enum": ["fail_safe_entered", "fail_safe_left", "client_input_started", "client_input_stopped", "inputs_rejected", "overruns", "step_errors", "samples_missed"]},
+    "count": {"type": "integer", "description": "how many (rejected inputs, overruns, refused steps, missed samples) since the last event of this kind"}
+  },
+  "required": ["seq", "time", "kind", "count"]
+}"#;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn state_messages_round_trip_and_match_the_struct_format() {
+        let mut row = [0.0; ROW_LEN];
+        for (i, v) in row.iter_mut().enumerate() {
+            *v = (i as f64 + 0.1).powi(3) / 7.0;
+        }
+        row[3] = f64::MIN_POSITIVE / 3.0;
+        let r = StateRecord {
+            seq: 7,
+            monotonic_ns: u64::MAX - 1,
+            flags: 5,
+            input_seq: 9,
+            inputs_accepted: 10,
+            inputs_rejected: 11,
+            fail_safe_entries: 12,
+            overruns: 13,
+            step_errors: 14,
+            row,
+        };
+        let mut buf = [0u8; STATE_BYTES];
+        r.encode(&mut buf);
+        let back = StateRecord::decode(&buf).unwrap();
+        assert_eq!(back, r);
+        assert!(back
+            .row
+            .iter()
+            .zip(&row)
+            .all(|(a, b)| a.to_bits() == b.to_bits()));
+        // The struct format has one letter per field and covers every byte.
+        let fmt = state_struct();
+        assert_eq!(state_fields().len(), 10 + ROW_LEN);
+        assert_eq!(state_units().len(), state_fields().len());
+        assert!(fmt.ends_with(&format!("{ROW_LEN}d")));
+        assert_eq!(STATE_BYTES, 4 + 8 * 2 + 4 * 2 + 8 * 6 + 8 * ROW_LEN);
+        let idl = state_idl();
+        assert!(idl.contains("double q_theta_f; // [rad] q.theta_f"));
+        assert_eq!(idl.matches(';').count() - 2, state_fields().len());
+        let i = InputRecord {
+            seq: 3,
+            values: [1.0, 2.0, -3.5, 0.25, 1e-300, -0.0],
+        };
+        let mut b = [0u8; INPUT_BYTES];
+        i.encode(&mut b);
+        assert_eq!(InputRecord::decode(&b), Some(i));
+        assert!(StateRecord::decode(&b).is_none());
+    }
+}
