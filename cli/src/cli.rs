@@ -21,6 +21,8 @@ pub enum Command {
     Client(commands::client::Args),
     /// Record a running model (or a replay) from outside to an MCAP file.
     Record(commands::record::Args),
+    /// Publish a recording's state over iceoryx2 as a model would (recorded pace, or faster).
+    Replay(commands::replay::Args),
     /// Run the scenario offline, as fast as possible (default: the 300 N·m standing start).
     Simulate(commands::simulate::Args),
     /// Find the static equilibrium and judge its stability.
@@ -55,6 +57,7 @@ pub(crate) fn main() -> ExitCode {
         Command::Run(args) => commands::run::run(args),
         Command::Client(args) => commands::client::run(args),
         Command::Record(args) => commands::record::run(args),
+        Command::Replay(args) => commands::replay::run(args),
     };
     match result {
         Ok(code) => code,

@@ -11,7 +11,8 @@
 //!   the fail-safe (`gate`);
 //! - `server`: the clocked and the lock-step loops (`server::serve`) and the
 //!   body of one period (`server::cycle`);
-//! - `recording`: a served model recorded to MCAP off the real-time thread.
+//! - `recording` and `replay`: a served model recorded to MCAP off the
+//!   real-time thread, and a recording published again as if live.
 //!
 //! Layering: this crate uses `halfcar-core` and `halfcar-sim` (scenarios
 //! for the input of an unattended run) and never the command line or the
@@ -19,5 +20,6 @@
 
 pub mod ipc;
 pub mod recording;
+pub mod replay;
 pub mod rt;
 pub mod server;

@@ -9,6 +9,7 @@ pub mod linearize;
 pub mod modes;
 pub mod params;
 pub mod record;
+pub mod replay;
 pub mod run;
 pub mod simulate;
 pub mod sweep;
