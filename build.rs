@@ -9,6 +9,7 @@
 //! | `has_fmpy` | `python3` with FMPy |
 //! | `has_py_iceoryx2` | `python3` with the `iceoryx2` package |
 //! | `has_py_mcap` | `python3` with the `mcap` package |
+//! | `has_chromium` | `chromium` (headless) |
 //!
 //! Under CI (`CI` set) every cfg is on: `.ci/run` installs the tools first,
 //! and a tool that is still missing makes its tests fail. After installing
@@ -57,6 +58,7 @@ fn main() {
             runs("python3", &["-c", "import iceoryx2"]),
         ),
         ("has_py_mcap", runs("python3", &["-c", "import mcap"])),
+        ("has_chromium", runs("chromium", &["--version"])),
     ];
     for (cfg, found) in probes {
         println!("cargo::rustc-check-cfg=cfg({cfg})");

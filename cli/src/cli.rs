@@ -23,6 +23,8 @@ pub enum Command {
     Record(commands::record::Args),
     /// Publish a recording's state over iceoryx2 as a model would (recorded pace, or faster).
     Replay(commands::replay::Args),
+    /// Serve a live view of a running model (or replay) on 127.0.0.1: the car, strip charts, flags.
+    View(commands::view::Args),
     /// Run the scenario offline, as fast as possible (default: the 300 N·m standing start).
     Simulate(commands::simulate::Args),
     /// Find the static equilibrium and judge its stability.
@@ -58,6 +60,7 @@ pub(crate) fn main() -> ExitCode {
         Command::Client(args) => commands::client::run(args),
         Command::Record(args) => commands::record::run(args),
         Command::Replay(args) => commands::replay::run(args),
+        Command::View(args) => commands::view::run(args),
     };
     match result {
         Ok(code) => code,
