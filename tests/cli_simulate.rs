@@ -257,8 +257,9 @@ fn a_failed_run_leaves_no_files() {
         .status
         .success());
     assert!(dir.join("simulate.csv").exists() && dir.join("speed.png").exists());
-    // A step this large diverges (the run is refused part-way).
-    let failed = halfcar(&["simulate", "--dt", "0.01", "--duration", "2", "--out", out]);
+    // The linear model has no drag or bearing friction worth the name: the
+    // standing start runs past the speed bound part-way and is refused.
+    let failed = halfcar(&["simulate", "--linear", "--duration", "60", "--out", out]);
     assert!(!failed.status.success(), "a diverging run must fail");
     let left: Vec<_> = std::fs::read_dir(&dir)
         .unwrap()

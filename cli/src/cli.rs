@@ -19,6 +19,12 @@ pub enum Command {
     Run(commands::run::Args),
     /// Talk to a running model: monitor the state, drive it, or step it in lock-step.
     Client(commands::client::Args),
+    /// Record a running model (or a replay) from outside to an MCAP file.
+    Record(commands::record::Args),
+    /// Publish a recording's state over iceoryx2 as a model would (recorded pace, or faster).
+    Replay(commands::replay::Args),
+    /// Serve a live view of a running model (or replay) on 127.0.0.1: the car, strip charts, flags.
+    View(commands::view::Args),
     /// Run the scenario offline, as fast as possible (default: the 300 N·m standing start).
     Simulate(commands::simulate::Args),
     /// Find the static equilibrium and judge its stability.
@@ -58,6 +64,9 @@ pub(crate) fn main() -> ExitCode {
         Command::Run(args) => commands::run::run(args),
         Command::Client(args) => commands::client::run(args),
         Command::Test(args) => commands::test::run(args),
+        Command::Record(args) => commands::record::run(args),
+        Command::Replay(args) => commands::replay::run(args),
+        Command::View(args) => commands::view::run(args),
     };
     match result {
         Ok(code) => code,

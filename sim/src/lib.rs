@@ -13,7 +13,8 @@
 //!   and CSV rows streamed to disk;
 //! - `output`: output folders whose files appear only when complete;
 //! - `testing`: tests with overrides, faults, events and checks, and their
-//!   verdicts (docs/testing.md).
+//!   verdicts (docs/testing.md);
+//! - `recording`: runs recorded to MCAP files (docs/recording.md) and read back.
 //!
 //! Nothing here draws, parses a command line or talks to other processes
 //! (those live in the `halfcar` binary and in `halfcar-hil`).
@@ -21,6 +22,7 @@
 pub mod output;
 pub mod paramfile;
 pub mod record;
+pub mod recording;
 pub mod run;
 pub mod scenario;
 pub mod setup;
