@@ -172,7 +172,7 @@ fn bad_scenario_files_name_the_file_and_the_key() {
 #[test]
 fn a_given_initial_state_is_where_the_run_starts() {
     let dir = temp_dir("scenario-state");
-    // MODEL.md initial position 1 raised by 2 cm (tires off the ground),
+    // the initial position of docs/model.md (§8.1) raised by 2 cm (tires off the ground),
     // rolling forward at 5 m/s.
     let q = "[0.0, 0.0, 0.27, 0.0, 0.0, 0.0, 0.0, 0.24, 0.24, 3.141592653589793, 0.0]";
     let qd = "[0.0, 5.0, 0.0, -22.727272727272727, -22.727272727272727, -22.727272727272727, -22.727272727272727, 0.0, 0.0, 0.0, 0.0]";
@@ -201,7 +201,7 @@ fn a_given_initial_state_is_where_the_run_starts() {
     assert_eq!(get(0, "q.y_tR [m]"), 0.24);
     assert_eq!(get(0, "qd.x_f [m/s]"), 5.0);
     // Anchors under the hubs (tread undeflected): front hub at
-    // x = 0.40 + 0.33, rear at −0.45 − 0.35 (MODEL.md, theta_f = 0).
+    // x = 0.40 + 0.33, rear at −0.45 − 0.35 (docs/model.md, theta_f = 0).
     assert!((get(0, "s.s_F [m]") - 0.73).abs() < 1e-12);
     assert!((get(0, "s.s_R [m]") + 0.80).abs() < 1e-12);
     // Off the ground at the start, on it before 2 cm of free fall (64 ms)

@@ -1,7 +1,7 @@
 //! Every file in examples/ is run as shipped through the real `halfcar`
 //! binary, and each run is checked for what its file promises (the bump is
 //! felt, the brake slows the car, the stiff rear spring changes the static
-//! sag, …) against values worked out here from the file and MODEL.md.
+//! sag, …) against values worked out here from the file and docs/model.md.
 
 use halfcar_sim::scenario::Scenario;
 use halfcar_suite::{halfcar_bin, temp_dir};
@@ -143,7 +143,7 @@ fn standing_start_file_is_the_built_in_default() {
         assert_eq!(from_file.summary[key], built_in.summary[key], "{key}");
     }
     // After 60 s the car has converged to the speed where 300 N·m is used
-    // up by the bearings and drag (MODEL.md analysis 6).
+    // up by the bearings and drag (docs/model.md §8).
     let v = from_file.number("final_speed_mps");
     let terminal = from_file.number("terminal_speed_mps");
     assert!((v - terminal).abs() < 0.01 * terminal, "{v} vs {terminal}");
@@ -262,7 +262,7 @@ fn stiff_rear_params_change_the_static_sag_not_the_load() {
         "{psi_stiff} vs {psi_soft}"
     );
     // The rear spring carries about the same static moment either way
-    // (k_s,R (psi_R + psi_pre,R), MODEL.md element 1; file: k_s_r = 2200).
+    // (k_s,R (psi_R + psi_pre,R), docs/model.md §4.1; file: k_s_r = 2200).
     let m_stiff = 2200.0 * (psi_stiff + 0.134);
     let m_soft = 1470.0 * (psi_soft + 0.134);
     assert!(

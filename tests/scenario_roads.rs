@@ -1,5 +1,5 @@
 //! Road profiles: the ISO 8608 random road has the statistics of its class,
-//! repeats with its seed, and every road reaches the model as MODEL.md says
+//! repeats with its seed, and every road reaches the model as docs/model.md says
 //! (`eta_k = eta(x_tk)`, `η̇_k = eta'(x_tk) ẋ_tk`).
 
 use halfcar_core::{equilibrium, Model, Params, State};
@@ -187,7 +187,7 @@ fn the_model_sees_the_road_under_each_tire_and_its_rate() {
     let input = scenario.input(&model, 0.0, &state);
     let (x, xdot) = model.tire_x(&state);
     for k in 0..2 {
-        // The hub's x in the frame: x_f + hinge + link (MODEL.md kinematics).
+        // The hub's x in the frame: x_f + hinge + link (docs/model.md kinematics).
         let q = &state.q;
         let (hx, beta, l) = if k == 0 {
             (0.40, q[10], 0.33)

@@ -1,5 +1,5 @@
 //! Generalized coordinates, inputs and axles: the index order is part of the
-//! interface (MODEL.md, "Generalized coordinates" and "Inputs and outputs").
+//! interface (docs/model.md §2 and §5).
 
 /// Number of generalized coordinates.
 pub const NQ: usize = 11;

@@ -1,4 +1,4 @@
-//! Static equilibrium and its stability (MODEL.md analyses 1 and 2).
+//! Static equilibrium and its stability (docs/model.md §8).
 //!
 //! Solve `Q(q, 0, s, 0) − b(q, 0) = 0` for the ten coordinates other than
 //! `theta_wF` (held: it removes the free rolling direction), with the
@@ -145,7 +145,7 @@ impl fmt::Display for EquilibriumError {
 
 impl core::error::Error for EquilibriumError {}
 
-/// MODEL.md "initial position 1": all angles 0 except `beta_R = π`,
+/// the initial position of docs/model.md (§8.1): all angles 0 except `beta_R = π`,
 /// `y_f = 0.25`, tire centres at 0.22 m.
 pub fn initial_position() -> [f64; NQ] {
     let mut q = [0.0; NQ];

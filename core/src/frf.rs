@@ -1,4 +1,4 @@
-//! Harmonic response of the linearized model (MODEL.md analysis 8):
+//! Harmonic response of the linearized model (docs/model.md §8):
 //! `H(jω) = C (jωI − A)⁻¹ B + D_y` applied to the input direction of an
 //! `Excitation`, for every linear output channel at once.
 //!

@@ -1,6 +1,6 @@
 //! # halfcar-core
 //!
-//! The pitch-plane model of a formula-student car (`MODEL.md`): eleven
+//! The pitch-plane model of a formula-student car (`docs/model.md`): eleven
 //! generalized coordinates, seven rigid bodies, suspension with bump stops,
 //! rigid-ring tires with stick/slide contact, drive torque, bearing friction,
 //! drag, wings and road input, and what one does with it: fixed-step

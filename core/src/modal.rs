@@ -1,4 +1,4 @@
-//! Eigenmodes of the linearized model (MODEL.md analysis 4), on all eleven
+//! Eigenmodes of the linearized model (docs/model.md §8), on all eleven
 //! coordinates (`theta_wF` is not pinned).
 //!
 //! - Undamped: `K φ = ω² M φ` through the Cholesky factor `M = L Lᵀ` and the

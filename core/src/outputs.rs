@@ -1,4 +1,4 @@
-//! The output channels a HIL client expects each step (MODEL.md "Inputs and
+//! The output channels a HIL client expects each step (docs/model.md "Inputs and
 //! outputs"), with names and units in one table.
 
 use crate::coords::{Axle, NQ, THETA_F, X_F, Y_F};

@@ -1,6 +1,6 @@
 //! Physical parameters of the car (plain SI data) and their validation.
 //!
-//! `Params::default()` is the car of MODEL.md. Every scalar is also reachable
+//! `Params::default()` is the car of docs/model.md. Every scalar is also reachable
 //! by its name (`Params::get`, `Params::set`, `Params::FIELDS`), which is how
 //! parameter files and sweeps address it; vectors are given as `_x`/`_y` pairs.
 

@@ -1,4 +1,4 @@
-//! The state `z = (q, q̇, s)` and the input `u` of MODEL.md.
+//! The state `z = (q, q̇, s)` and the input `u` of docs/model.md.
 
 use crate::coords::{Axle, NQ, NS, NU};
 use core::fmt;
@@ -8,7 +8,7 @@ use core::fmt;
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct State {
-    /// Generalized coordinates in MODEL.md order [rad or m].
+    /// Generalized coordinates in docs/model.md order [rad or m].
     pub q: [f64; NQ],
     /// Generalized velocities [rad/s or m/s].
     pub qd: [f64; NQ],
@@ -56,7 +56,7 @@ pub(crate) fn all_finite(values: &[f64]) -> bool {
     !special
 }
 
-/// Input `u` of MODEL.md: drive torques and the road under each tire.
+/// Input `u` of docs/model.md: drive torques and the road under each tire.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct Input {

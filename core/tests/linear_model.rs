@@ -1,4 +1,4 @@
-//! The linearization against MODEL.md's force laws, against finite
+//! The linearization against docs/model.md's force laws, against finite
 //! differences of the nonlinear outputs and energy, and against small-input
 //! runs of the nonlinear model; and the `LinearPlant` step contract.
 

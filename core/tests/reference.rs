@@ -1,4 +1,4 @@
-//! The model against an independent symbolic derivation of MODEL.md
+//! The model against an independent symbolic derivation of docs/model.md
 //! (SymPy, Lagrange's equations): one state with both tires sliding.
 // Coordinate-indexed loops over several arrays read clearer than iterators here.
 #![allow(clippy::needless_range_loop)]

@@ -1,5 +1,5 @@
 //! Parameter files (TOML): flat `name = value` lines that override the
-//! MODEL.md defaults by the names of `Params::FIELDS` (SI units, listed in
+//! docs/model.md defaults by the names of `Params::FIELDS` (SI units, listed in
 //! docs/scenarios.md and by `halfcar params`), plus `wings = true|false`.
 //!
 //! Unknown keys and bad values are errors that name the file, the key and
@@ -141,7 +141,7 @@ fn toml_float(v: f64) -> String {
 pub fn render_toml(params: &Params) -> String {
     let mut out = String::new();
     out.push_str(
-        "# halfcar parameter file: the car of MODEL.md, SI units.\n\
+        "# halfcar parameter file: the car of docs/model.md, SI units.\n\
          # Keep only the lines you change; unknown names are errors.\n\
          # Use it with `halfcar simulate --params FILE` (or any command that builds a model).\n\n",
     );
@@ -150,7 +150,7 @@ pub fn render_toml(params: &Params) -> String {
         let _ = writeln!(out, "# {} [{}]", f.doc, f.unit);
         let _ = writeln!(out, "{} = {}\n", f.name, toml_float(value));
     }
-    out.push_str("# Wings on (true) or off (false); MODEL.md element 9.\n");
+    out.push_str("# Wings on (true) or off (false); docs/model.md §4.9.\n");
     let _ = writeln!(out, "wings = {}", params.wings);
     out
 }
@@ -170,7 +170,7 @@ pub fn markdown_table() -> String {
             f.doc
         );
     }
-    out.push_str("| `wings` | true/false | false | Wings on (MODEL.md element 9) |\n");
+    out.push_str("| `wings` | true/false | false | Wings on (docs/model.md §4.9) |\n");
     out
 }
 

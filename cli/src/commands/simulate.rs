@@ -63,6 +63,18 @@ pub fn run(args: Args) -> Result<ExitCode> {
     let mut plant = plant_for(model, scenario)?;
     let initial = *plant.state();
     let kind = plant.kind();
+    if kind == PlantKind::Linear {
+        eprintln!(
+            "halfcar: note: the linear model holds for small motions about the static \
+             equilibrium at rest; a run that goes far from it (a standing start) leaves \
+             its validity, and a step beyond the state bounds is refused{}",
+            if scenario.wings {
+                "; the wings make no force at rest, so they do not change it"
+            } else {
+                ""
+            }
+        );
+    }
 
     let out = Staged::begin(&args.out)?;
     let csv_name = "simulate.csv";
@@ -117,7 +129,8 @@ pub fn run(args: Args) -> Result<ExitCode> {
     let files = out.commit()?;
     let pictures: Vec<&PathBuf> = files.iter().filter(|f| **f != csv).collect();
     let t_r = scenario.drive.torque(scenario.duration)[1];
-    let terminal = terminal_speed(model, t_r);
+    // Drag and bearing friction vanish in the linear model at rest.
+    let terminal = (kind == PlantKind::Nonlinear).then(|| terminal_speed(model, t_r));
     let real_time_factor = scenario.duration / stats.wall_time.max(1e-12);
     let summary = json!({
         "scenario": scenario.name,
@@ -171,7 +184,10 @@ pub fn run(args: Args) -> Result<ExitCode> {
         final_speed,
         final_speed * 3.6
     );
-    println!("terminal speed  {terminal:.3} m/s (drive = bearings + drag)");
+    match terminal {
+        Some(v) => println!("terminal speed  {v:.3} m/s (drive = bearings + drag)"),
+        None => println!("terminal speed  not defined for the linear model (no drag at rest)"),
+    }
     println!(
         "wall time       {:.3} s ({real_time_factor:.0}x real time)",
         stats.wall_time

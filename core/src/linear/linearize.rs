@@ -1,4 +1,4 @@
-//! The model linearized at a state at rest (MODEL.md analysis 3): contacts
+//! The model linearized at a state at rest (docs/model.md §8): contacts
 //! closed and sticking, anchors held, `x = (δq, δq̇)`.
 //!
 //! `M δq̈ + D δq̇ + K δq = B_q u`, so `ẋ = A x + B u` with

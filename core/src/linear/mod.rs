@@ -1,4 +1,4 @@
-//! The linearized model (MODEL.md analysis 3): matrices at the static
+//! The linearized model (docs/model.md §8): matrices at the static
 //! equilibrium, exact zero-order-hold discretization, and `LinearPlant`,
 //! which runs behind the same `Plant` step API as the nonlinear `Simulator`.
 

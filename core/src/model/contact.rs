@@ -1,5 +1,5 @@
 //! Tire–road contact: unilateral normal spring-damper and the stick/slide
-//! tread with its anchor state (MODEL.md force elements 4 and 5).
+//! tread with its anchor state (docs/model.md §4.4 and §4.5).
 
 use super::kinematics::AxleKinematics;
 use crate::params::Params;
@@ -8,7 +8,7 @@ use crate::params::Params;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum ContactLaw {
-    /// MODEL.md as written: the tire may lift off and slide.
+    /// docs/model.md as written: the tire may lift off and slide.
     #[default]
     Unilateral,
     /// Contact held closed and sticking: `F_n = k_c p + c_c ṗ` of any sign,

@@ -1,5 +1,5 @@
 //! Total mechanical energy: kinetic, gravity and the potential of every
-//! spring (MODEL.md "Inputs and outputs"). Conserved when every damper,
+//! spring (docs/model.md "Inputs and outputs"). Conserved when every damper,
 //! friction, drive and drag is off and no tire slides.
 
 use super::contact::Contact;

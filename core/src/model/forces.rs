@@ -12,7 +12,7 @@ use super::Model;
 use crate::coords::{Axle, NQ, THETA_F, X_F, Y_F};
 use crate::state::Input;
 
-/// One force element of MODEL.md, or the velocity-product terms.
+/// One force element of docs/model.md, or the velocity-product terms.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum ForceElement {

@@ -1,4 +1,4 @@
-//! The car model of MODEL.md: a constant `Model` built once from validated
+//! The car model of docs/model.md: a constant `Model` built once from validated
 //! `Params`, and pure functions of `(state, input)` on it.
 //!
 //! The evaluation is staged like MuJoCo's `mj_forward`: position and velocity

@@ -23,6 +23,10 @@ pub const FLAG_REQUEST_REJECTED: u32 = 1 << 5;
 /// `StateSample::flags` (lock-step response): the model is stopping (SIGINT or
 /// SIGTERM); the response covers the steps taken before the stop, fewer than asked.
 pub const FLAG_STOPPING: u32 = 1 << 6;
+/// `StateSample::flags`: the car has overturned (frame beyond ±90°) since the start.
+pub const FLAG_OVERTURNED: u32 = 1 << 7;
+/// `StateSample::flags`: both tires were off the road for 0.5 s since the start.
+pub const FLAG_AIRBORNE: u32 = 1 << 8;
 
 /// Most model steps one lock-step request may ask for. A larger request is
 /// refused whole (`FLAG_REQUEST_REJECTED`, counted in

@@ -5,8 +5,9 @@
 
 use crate::ipc::gate::{InputGate, Source};
 use crate::ipc::payload::{
-    StateSample, StepRequest, FLAG_CLIENT_INPUT, FLAG_FAIL_SAFE, FLAG_INPUT_REJECTED,
-    FLAG_LOCK_STEP, FLAG_REQUEST_REJECTED, FLAG_STEP_ERROR, FLAG_STOPPING, MAX_STEPS_PER_REQUEST,
+    StateSample, StepRequest, FLAG_AIRBORNE, FLAG_CLIENT_INPUT, FLAG_FAIL_SAFE,
+    FLAG_INPUT_REJECTED, FLAG_LOCK_STEP, FLAG_OVERTURNED, FLAG_REQUEST_REJECTED, FLAG_STEP_ERROR,
+    FLAG_STOPPING, MAX_STEPS_PER_REQUEST,
 };
 use crate::ipc::services::{ModelPorts, StepServer};
 use crate::rt::clock::now_ns;
@@ -118,16 +119,26 @@ impl<'q> Cycle<'q> {
         };
         let mut compute = 0;
         for i in 0..self.steps_per_period {
-            let input = match source {
-                Source::Scenario if i > 0 => {
-                    self.scenario
-                        .input(&self.model, self.plant.time(), self.plant.state())
-                }
-                Source::Scenario => scenario_input,
-                _ => client_input,
-            };
             let t0 = now_ns();
-            let ok = self.plant.step(&input).is_ok();
+            // The scenario's road is sampled at every integrator stage by the
+            // nonlinear plant (as offline); a client's input is held.
+            let (ok, input) = match (source, &mut self.plant) {
+                (Source::Scenario, AnyPlant::Nonlinear(sim)) => {
+                    let torque = self.scenario.drive.torque(sim.time());
+                    let ok = sim.step_on_road(torque, &self.scenario.road).is_ok();
+                    (ok, *sim.input())
+                }
+                (Source::Scenario, plant) => {
+                    let input = if i > 0 {
+                        self.scenario
+                            .input(&self.model, plant.time(), plant.state())
+                    } else {
+                        scenario_input
+                    };
+                    (plant.step(&input).is_ok(), input)
+                }
+                (_, plant) => (plant.step(&client_input).is_ok(), client_input),
+            };
             compute += now_ns() - t0;
             if !ok {
                 self.step_errors += 1;
@@ -211,7 +222,14 @@ impl<'q> Cycle<'q> {
     }
 
     fn fill_counters(&mut self) {
+        let events = self.plant.events();
         let s = &mut self.sample;
+        if events.overturned() {
+            s.flags |= FLAG_OVERTURNED;
+        }
+        if events.airborne() {
+            s.flags |= FLAG_AIRBORNE;
+        }
         s.inputs_accepted = self.gate.accepted;
         s.inputs_rejected = self.gate.rejected;
         s.inputs_lost = self.gate.lost;

@@ -557,10 +557,8 @@ mod tests {
     fn a_run_of_more_than_a_billion_steps_is_refused_naming_the_key() {
         let text = MINIMAL.replace("duration = 2.0", "duration = 2.0\ndt = 5e-324");
         let err = format!("{:#}", Scenario::from_toml(&text, "x").unwrap_err());
-        assert!(
-            err.contains("`dt`") && err.contains("5e-324") && err.contains("1e9"),
-            "{err}"
-        );
+        // The core refuses a step below 1e-7 s before any step count.
+        assert!(err.contains("`dt`") && err.contains("1e-7"), "{err}");
         let text = MINIMAL.replace("duration = 2.0", "duration = 1e12");
         let err = format!("{:#}", Scenario::from_toml(&text, "x").unwrap_err());
         assert!(err.contains("`duration`") && err.contains("1e9"), "{err}");
@@ -572,7 +570,7 @@ mod tests {
             })
             .unwrap_err()
             .to_string();
-        assert!(err.starts_with("--dt") && err.contains("1e9"), "{err}");
+        assert!(err.starts_with("--dt") && err.contains("1e-7"), "{err}");
     }
 
     #[test]

@@ -36,7 +36,7 @@ pub struct Overrides {
 /// How the run starts.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Initial {
-    /// At the static equilibrium found from MODEL.md "initial position 1".
+    /// At the static equilibrium found from the initial position of docs/model.md (§8.1).
     Equilibrium,
     /// At a given state.
     State(State),

@@ -1,7 +1,7 @@
 //! Road height profiles `eta(x)` and their slope, evaluated under each tire
-//! from its position (MODEL.md: `eta_k = eta(x_tk)`, `η̇_k = eta'(x_tk) ẋ_tk`).
+//! from its position (docs/model.md: `eta_k = eta(x_tk)`, `η̇_k = eta'(x_tk) ẋ_tk`).
 //!
-//! Every profile is continuous in height. A car at the MODEL.md initial
+//! Every profile is continuous in height. A car at the docs/model.md initial
 //! position has its tires at about x = −0.80 m (rear) and x = +0.73 m
 //! (front), so features placed at x ≥ 1 m lie ahead of both tires.
 
