@@ -2,8 +2,6 @@
 //! the behaviour from the source report's poor initial guesses.
 // Coordinate-indexed loops over several arrays read clearer than iterators here.
 #![allow(clippy::needless_range_loop)]
-// Per-coordinate arrays are compared index by index.
-#![allow(clippy::needless_range_loop)]
 
 mod common;
 use common::*;

@@ -2,7 +2,6 @@
 //! differences of the nonlinear outputs and energy, and against small-input
 //! runs of the nonlinear model; and the `LinearPlant` step contract.
 
-// Per-coordinate arrays are compared index by index.
 #![allow(clippy::needless_range_loop)]
 
 use halfcar_core::coords::*;

@@ -4,8 +4,6 @@
 //! symmetric positive definite everywhere.
 // Coordinate-indexed loops over several arrays read clearer than iterators here.
 #![allow(clippy::needless_range_loop)]
-// Per-coordinate arrays are compared index by index.
-#![allow(clippy::needless_range_loop)]
 
 mod common;
 use common::*;

@@ -2,8 +2,6 @@
 //! (SymPy, Lagrange's equations): one state with both tires sliding.
 // Coordinate-indexed loops over several arrays read clearer than iterators here.
 #![allow(clippy::needless_range_loop)]
-// Per-coordinate arrays are compared index by index.
-#![allow(clippy::needless_range_loop)]
 
 use halfcar_core::{ContactLaw, ContactRegime, Input, Model, Params, State, NQ};
 use serde_json::Value;

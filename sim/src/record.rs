@@ -217,6 +217,19 @@ impl Recorder {
     }
 }
 
+impl Observer for Recorder {
+    fn start(&mut self, plant: &AnyPlant, input: &Input) -> Result<()> {
+        self.record(plant, input)
+    }
+
+    fn step(&mut self, step: u64, plant: &AnyPlant, input: &Input) -> Result<()> {
+        if step.is_multiple_of(self.every) || step == self.last {
+            self.record(plant, input)?;
+        }
+        Ok(())
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -252,18 +265,5 @@ mod tests {
                 "{v:e} written as {field}"
             );
         }
-    }
-}
-
-impl Observer for Recorder {
-    fn start(&mut self, plant: &AnyPlant, input: &Input) -> Result<()> {
-        self.record(plant, input)
-    }
-
-    fn step(&mut self, step: u64, plant: &AnyPlant, input: &Input) -> Result<()> {
-        if step.is_multiple_of(self.every) || step == self.last {
-            self.record(plant, input)?;
-        }
-        Ok(())
     }
 }

@@ -218,6 +218,13 @@ impl RoadTable {
     }
 }
 
+impl halfcar_core::RoadSource for Road {
+    #[inline]
+    fn sample(&self, x: f64) -> (f64, f64) {
+        self.height_and_slope(x)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -275,12 +282,5 @@ mod tests {
         assert_eq!(t.height_and_slope(9.0), (0.04, 0.0));
         assert!(RoadTable::new(&[[0.0, 0.0], [0.0, 1.0]]).is_err());
         assert!(RoadTable::new(&[]).is_err());
-    }
-}
-
-impl halfcar_core::RoadSource for Road {
-    #[inline]
-    fn sample(&self, x: f64) -> (f64, f64) {
-        self.height_and_slope(x)
     }
 }
