@@ -130,6 +130,61 @@ pub fn parse_list<const N: usize>(text: &str, what: &str) -> Result<[f64; N]> {
     Ok(out)
 }
 
+/// A CSV file written under a hidden temporary name beside `path` and
+/// renamed into place by `finish`, so that a killed or failed command never
+/// leaves a truncated file that looks whole.
+pub struct AtomicCsv {
+    writer: csv::Writer<std::fs::File>,
+    tmp: PathBuf,
+    path: PathBuf,
+    done: bool,
+}
+
+impl AtomicCsv {
+    /// Start writing `path`.
+    pub fn create(path: &Path) -> Result<AtomicCsv> {
+        let tmp = halfcar_sim::output::temporary_beside(path);
+        let writer = csv::Writer::from_path(&tmp)
+            .with_context(|| format!("cannot write {}", path.display()))?;
+        Ok(AtomicCsv {
+            writer,
+            tmp,
+            path: path.to_path_buf(),
+            done: false,
+        })
+    }
+
+    /// Append one record.
+    pub fn write_record<I, T>(&mut self, record: I) -> Result<()>
+    where
+        I: IntoIterator<Item = T>,
+        T: AsRef<[u8]>,
+    {
+        self.writer
+            .write_record(record)
+            .with_context(|| format!("cannot write {}", self.path.display()))
+    }
+
+    /// Flush and move the file into place.
+    pub fn finish(mut self) -> Result<()> {
+        self.writer
+            .flush()
+            .with_context(|| format!("cannot write {}", self.path.display()))?;
+        std::fs::rename(&self.tmp, &self.path)
+            .with_context(|| format!("cannot write {}", self.path.display()))?;
+        self.done = true;
+        Ok(())
+    }
+}
+
+impl Drop for AtomicCsv {
+    fn drop(&mut self) {
+        if !self.done {
+            let _ = std::fs::remove_file(&self.tmp);
+        }
+    }
+}
+
 /// Create `dir` (and parents) if needed.
 pub fn ensure_dir(dir: &Path) -> Result<()> {
     std::fs::create_dir_all(dir)

@@ -3,8 +3,8 @@
 //! written as CSV (and Bode plots).
 
 use super::common::linear_model;
-use super::common::{ensure_dir, print_json, ModelArgs};
-use anyhow::{anyhow, bail, Context, Result};
+use super::common::{ensure_dir, print_json, AtomicCsv, ModelArgs};
+use anyhow::{anyhow, bail, Result};
 use halfcar_core::frf::{self, Excitation};
 use halfcar_core::linear::{channel_index, CHANNELS};
 use std::path::PathBuf;
@@ -104,8 +104,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
     }
     ensure_dir(&args.out)?;
     let path = args.out.join(format!("frf_{}.csv", args.input));
-    let mut w = csv::Writer::from_path(&path)
-        .with_context(|| format!("cannot write {}", path.display()))?;
+    let mut w = AtomicCsv::create(&path)?;
     let in_unit = excitation.unit();
     let mut header = vec!["frequency [Hz]".to_string()];
     for &o in &outputs {
@@ -122,7 +121,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
         }
         w.write_record(&rec)?;
     }
-    w.flush()?;
+    w.finish()?;
     // One Bode picture per output (their units differ).
     let mut pictures = Vec::new();
     for (k, &o) in outputs.iter().enumerate() {

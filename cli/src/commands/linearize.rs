@@ -2,8 +2,8 @@
 //! `M, D, K, B_q`, the first-order `A, B`, outputs `C, D_y` and the exact
 //! zero-order-hold `A_d, B_d` — as one CSV per matrix or as JSON.
 
-use super::common::{ensure_dir, linear_model, print_json, ModelArgs};
-use anyhow::{anyhow, Context, Result};
+use super::common::{ensure_dir, linear_model, print_json, AtomicCsv, ModelArgs};
+use anyhow::{anyhow, Result};
 use halfcar_core::coords::{COORD_NAMES, INPUT_NAMES};
 use halfcar_core::linear::{zero_order_hold, CHANNELS, NX};
 use halfcar_core::NQ;
@@ -55,8 +55,7 @@ fn write_matrix(
     row_names: &[String],
     col_names: &[String],
 ) -> Result<()> {
-    let mut w =
-        csv::Writer::from_path(path).with_context(|| format!("cannot write {}", path.display()))?;
+    let mut w = AtomicCsv::create(path)?;
     let mut header = vec![String::from("row")];
     header.extend(col_names.iter().cloned());
     w.write_record(&header)?;
@@ -65,7 +64,7 @@ fn write_matrix(
         rec.extend(row.iter().map(|v| format!("{v:e}")));
         w.write_record(&rec)?;
     }
-    w.flush()?;
+    w.finish()?;
     Ok(())
 }
 

@@ -3,8 +3,8 @@
 //! labelled by the coordinates that carry most of its kinetic energy.
 
 use super::common::linear_model;
-use super::common::{ensure_dir, print_json, ModelArgs};
-use anyhow::{anyhow, Context, Result};
+use super::common::{ensure_dir, print_json, AtomicCsv, ModelArgs};
+use anyhow::{anyhow, Result};
 use halfcar_core::coords::COORD_NAMES;
 use halfcar_core::modal::{self, DampedKind, COORD_LABELS};
 use halfcar_core::NQ;
@@ -79,8 +79,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
         let dir = &args.out;
         ensure_dir(dir)?;
         let path = dir.join("modes.csv");
-        let mut w = csv::Writer::from_path(&path)
-            .with_context(|| format!("cannot write {}", path.display()))?;
+        let mut w = AtomicCsv::create(&path)?;
         let mut header = vec![
             "mode".to_string(),
             "frequency [Hz]".into(),
@@ -103,10 +102,9 @@ pub fn run(args: Args) -> Result<ExitCode> {
             rec.extend(m.energy_fraction.iter().map(|v| format!("{v:.6}")));
             w.write_record(&rec)?;
         }
-        w.flush()?;
+        w.finish()?;
         let path = dir.join("damped.csv");
-        let mut w = csv::Writer::from_path(&path)
-            .with_context(|| format!("cannot write {}", path.display()))?;
+        let mut w = AtomicCsv::create(&path)?;
         let mut header = vec![
             "mode".to_string(),
             "kind".into(),
@@ -133,7 +131,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
             rec.extend(m.energy_fraction.iter().map(|v| format!("{v:.6}")));
             w.write_record(&rec)?;
         }
-        w.flush()?;
+        w.finish()?;
         // One picture per undamped mode: the point that moves most moves 5 cm.
         for (k, m) in modes.undamped.iter().enumerate() {
             crate::plots::mode_shape(

@@ -8,7 +8,9 @@
 use super::common::{parse_plant, ModelArgs, StepArgs};
 use anyhow::{bail, Result};
 use halfcar_core::{Plant, PlantKind};
-use halfcar_hil::ipc::payload::{StateSample, FLAG_FAIL_SAFE, FLAG_LOCK_STEP};
+use halfcar_hil::ipc::payload::{
+    StateSample, FLAG_AIRBORNE, FLAG_FAIL_SAFE, FLAG_LOCK_STEP, FLAG_OVERTURNED,
+};
 use halfcar_hil::ipc::services::{self, Names};
 use halfcar_hil::recording::{LiveRecording, LiveSummary};
 use halfcar_hil::rt::clock::now_ns;
@@ -254,6 +256,15 @@ pub fn run(args: Args) -> Result<ExitCode> {
     summarize(&args, scenario, &settings, &report, recorded.as_ref())
 }
 
+/// The events of the run so far (`overturned`, `airborne`), from the flags.
+fn events(s: &StateSample) -> Vec<&'static str> {
+    [(FLAG_OVERTURNED, "overturned"), (FLAG_AIRBORNE, "airborne")]
+        .into_iter()
+        .filter(|(bit, _)| s.flags & bit != 0)
+        .map(|(_, name)| name)
+        .collect()
+}
+
 /// One status line: time, speed, pitch, tire loads, then overruns and
 /// fail-safe (clocked) or requests (lock-step).
 fn status_line(s: &StateSample) -> String {
@@ -338,6 +349,7 @@ fn summarize(
         "inputs_lost": s.inputs_lost,
         "fail_safe_entries": s.fail_safe_entries,
         "fail_safe_at_end": s.flags & FLAG_FAIL_SAFE != 0,
+        "events": events(s),
         "step_errors": s.step_errors,
         "publish_failures": r.stats.publish_failures,
         "log_dropped": r.stats.log_dropped,
@@ -392,6 +404,12 @@ fn summarize(
     );
     if r.stats.log_dropped > 0 {
         println!("log dropped     {} samples", r.stats.log_dropped);
+    }
+    if s.flags & FLAG_OVERTURNED != 0 {
+        println!("WARNING         the car overturned (frame beyond ±90°) during the run");
+    }
+    if s.flags & FLAG_AIRBORNE != 0 {
+        println!("WARNING         both tires were off the road for 0.5 s during the run");
     }
     if let Some(rec) = recorded {
         println!("{}", super::record::summary_line(rec));

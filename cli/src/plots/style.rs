@@ -362,10 +362,28 @@ fn render<DB: DrawingBackend>(
 /// `.svg`). Returns both paths.
 pub(crate) fn save(picture: &impl Draw, png: &Path) -> Result<Vec<PathBuf>> {
     ensure_font()?;
-    {
-        let root = BitMapBackend::new(png, picture.size()).into_drawing_area();
+    // Drawn under a hidden name that keeps the extension (the encoder
+    // reads it), then renamed: a killed run leaves no half-written picture.
+    let name = png.file_name().map(|n| n.to_string_lossy().into_owned());
+    let tmp = png.with_file_name(format!(
+        ".partial-{}-{}",
+        std::process::id(),
+        name.unwrap_or_default()
+    ));
+    let drawn = {
+        let root = BitMapBackend::new(&tmp, picture.size()).into_drawing_area();
         render(picture, &root, Target::Png)
-            .map_err(|e| anyhow!("cannot draw {}: {e}", png.display()))?;
+            .map_err(|e| anyhow!("cannot draw {}: {e}", png.display()))
+            .and_then(|_| {
+                root.present()
+                    .map_err(|e| anyhow!("cannot draw {}: {e}", png.display()))
+            })
+    };
+    if let Err(e) = drawn.and_then(|()| {
+        std::fs::rename(&tmp, png).with_context(|| format!("cannot write {}", png.display()))
+    }) {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(e);
     }
     let svg = png.with_extension("svg");
     let mut text = String::new();
@@ -374,7 +392,7 @@ pub(crate) fn save(picture: &impl Draw, png: &Path) -> Result<Vec<PathBuf>> {
         render(picture, &root, Target::Svg)
             .map_err(|e| anyhow!("cannot draw {}: {e}", svg.display()))?;
     }
-    std::fs::write(&svg, text).with_context(|| format!("cannot write {}", svg.display()))?;
+    halfcar_sim::output::write_atomically(&svg, text.as_bytes())?;
     Ok(vec![png.to_path_buf(), svg])
 }
 
