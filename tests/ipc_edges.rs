@@ -13,12 +13,6 @@ use halfcar_hil::ipc::services::{self, Names, StepClient};
 use halfcar_suite::procs::*;
 use std::time::Duration;
 
-fn model(dog: &Watchdog, prefix: &str, extra: &[&str]) -> Proc {
-    let mut args = vec!["run", "--service-prefix", prefix, "--no-mlock"];
-    args.extend_from_slice(extra);
-    Proc::halfcar(dog, "model", &args)
-}
-
 /// Send `req` and wait (bounded) for its answer.
 fn call(client: &StepClient, req: StepRequest) -> StateSample {
     let pending = wait_until("room for a request", PATIENCE, || {
@@ -57,7 +51,7 @@ fn step_client(node: &services::IpcNode, names: &Names) -> StepClient {
 fn a_second_model_on_a_live_prefix_refuses_and_names_the_first() {
     let dog = Watchdog::new("second_model", Duration::from_secs(60));
     let prefix = unique_prefix("owner");
-    let first = model(&dog, &prefix, &["--json", "--quiet"]);
+    let first = Proc::model(&dog, &prefix, &["--json", "--quiet"]);
     let names = Names::new(&prefix).unwrap();
     let node = services::node("test-observer").unwrap();
     let sub = wait_until("the state service", PATIENCE, || {
@@ -74,7 +68,7 @@ fn a_second_model_on_a_live_prefix_refuses_and_names_the_first() {
     for extra in [&[][..], &["--lock-step"][..]] {
         let mut args = vec!["--json", "--quiet"];
         args.extend_from_slice(extra);
-        let second = model(&dog, &prefix, &args);
+        let second = Proc::model(&dog, &prefix, &args);
         let (ok, out, err) = second.finish(PATIENCE);
         assert!(!ok, "a second model must not start: {out}");
         assert!(
@@ -102,7 +96,7 @@ fn a_second_model_on_a_live_prefix_refuses_and_names_the_first() {
 fn input_seq_gaps_are_lost_and_zero_or_backwards_seq_is_refused() {
     let dog = Watchdog::new("input_seq", Duration::from_secs(60));
     let prefix = unique_prefix("seq");
-    let m = model(
+    let m = Proc::model(
         &dog,
         &prefix,
         &["--json", "--quiet", "--input-timeout", "10000"],
@@ -173,7 +167,7 @@ fn input_seq_gaps_are_lost_and_zero_or_backwards_seq_is_refused() {
 fn lock_step_refuses_oversized_and_malformed_requests_and_reports_requests() {
     let dog = Watchdog::new("lock_step_bounds", Duration::from_secs(60));
     let prefix = unique_prefix("bounds");
-    let m = model(&dog, &prefix, &["--lock-step", "--json", "--quiet"]);
+    let m = Proc::model(&dog, &prefix, &["--lock-step", "--json", "--quiet"]);
     let names = Names::new(&prefix).unwrap();
     let node = services::node("test-lockstep").unwrap();
     let client = step_client(&node, &names);
@@ -234,7 +228,7 @@ fn lock_step_refuses_oversized_and_malformed_requests_and_reports_requests() {
 fn lock_step_model_stops_on_sigterm_while_busy() {
     let dog = Watchdog::new("lock_step_sigterm", Duration::from_secs(60));
     let prefix = unique_prefix("busy");
-    let m = model(&dog, &prefix, &["--lock-step"]);
+    let m = Proc::model(&dog, &prefix, &["--lock-step"]);
     let names = Names::new(&prefix).unwrap();
     let node = services::node("test-lockstep").unwrap();
     let client = step_client(&node, &names);
@@ -293,7 +287,7 @@ impl XorShift {
 fn fuzzed_step_requests_are_all_answered_and_the_state_stays_finite() {
     let dog = Watchdog::new("lock_step_fuzz", Duration::from_secs(90));
     let prefix = unique_prefix("fuzz");
-    let m = model(&dog, &prefix, &["--lock-step", "--json", "--quiet"]);
+    let m = Proc::model(&dog, &prefix, &["--lock-step", "--json", "--quiet"]);
     let names = Names::new(&prefix).unwrap();
     let node = services::node("test-fuzz").unwrap();
     let client = step_client(&node, &names);

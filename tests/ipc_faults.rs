@@ -8,9 +8,7 @@ use halfcar_suite::procs::*;
 use std::time::Duration;
 
 fn model(dog: &Watchdog, prefix: &str, extra: &[&str]) -> Proc {
-    let mut args = vec!["run", "--service-prefix", prefix, "--json", "--no-mlock"];
-    args.extend_from_slice(extra);
-    Proc::halfcar(dog, "model", &args)
+    Proc::model(dog, prefix, &[&["--json"], extra].concat())
 }
 
 /// Wait for the next sample newer than `after_seq` that satisfies `pred`.

@@ -14,19 +14,7 @@ fn lock_step_run_is_bit_identical_to_simulate() {
     );
     let dir = halfcar_suite::temp_dir("lockstep");
     let prefix = unique_prefix("lockstep");
-    let model = Proc::halfcar(
-        &dog,
-        "model",
-        &[
-            "run",
-            "--lock-step",
-            "--service-prefix",
-            &prefix,
-            "--json",
-            "--quiet",
-            "--no-mlock",
-        ],
-    );
+    let model = Proc::model(&dog, &prefix, &["--lock-step", "--json", "--quiet"]);
     let out = dir.display().to_string();
     let offline = Proc::halfcar(
         &dog,

@@ -15,18 +15,7 @@ use std::time::Duration;
 fn python_client_reads_state_and_drives_the_car() {
     let dog = Watchdog::new("python_client", Duration::from_secs(60));
     let prefix = unique_prefix("python");
-    let model = Proc::halfcar(
-        &dog,
-        "model",
-        &[
-            "run",
-            "--service-prefix",
-            &prefix,
-            "--json",
-            "--quiet",
-            "--no-mlock",
-        ],
-    );
+    let model = Proc::model(&dog, &prefix, &["--json", "--quiet"]);
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/python/halfcar_client.py");
     let args: Vec<String> = [
         script.display().to_string(),

@@ -106,16 +106,7 @@ fn python_reads_the_simulate_recording_bit_for_bit_with_its_metadata() {
 }
 
 fn model(dog: &Watchdog, prefix: &str, extra: &[&str]) -> Proc {
-    let mut args = vec![
-        "run",
-        "--service-prefix",
-        prefix,
-        "--json",
-        "--quiet",
-        "--no-mlock",
-    ];
-    args.extend_from_slice(extra);
-    Proc::halfcar(dog, "model", &args)
+    Proc::model(dog, prefix, &[&["--json", "--quiet"], extra].concat())
 }
 
 #[test]

@@ -94,18 +94,7 @@ fn a_replay_refuses_a_prefix_a_model_publishes_on() {
     let dog = Watchdog::new("replay_refuses", Duration::from_secs(120));
     let (mcap, _) = recorded_simulation("replay-refuse");
     let prefix = unique_prefix("replayown");
-    let model = Proc::halfcar(
-        &dog,
-        "model",
-        &[
-            "run",
-            "--service-prefix",
-            &prefix,
-            "--json",
-            "--quiet",
-            "--no-mlock",
-        ],
-    );
+    let model = Proc::model(&dog, &prefix, &["--json", "--quiet"]);
     let (_node, sub) = subscriber(&prefix);
     wait_until("the model's first sample", PATIENCE, || {
         sub.receive().ok().flatten().map(|_| ())
@@ -147,20 +136,7 @@ fn record_records_a_running_model_from_outside() {
         ],
     );
     recorder.wait_for_stderr("recording:", PATIENCE);
-    let model = Proc::halfcar(
-        &dog,
-        "model",
-        &[
-            "run",
-            "--service-prefix",
-            &prefix,
-            "--duration",
-            "1",
-            "--json",
-            "--quiet",
-            "--no-mlock",
-        ],
-    );
+    let model = Proc::model(&dog, &prefix, &["--duration", "1", "--json", "--quiet"]);
     let m = model.json(Duration::from_secs(30));
     let r = recorder.json(Duration::from_secs(30));
     let rec = &r["recording"];

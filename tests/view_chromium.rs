@@ -47,18 +47,7 @@ fn the_live_view_draws_the_car_and_follows_the_model() {
     let dog = Watchdog::new("live_view", Duration::from_secs(300));
     let dir = temp_dir("view");
     let prefix = unique_prefix("view");
-    let model = Proc::halfcar(
-        &dog,
-        "model",
-        &[
-            "run",
-            "--service-prefix",
-            &prefix,
-            "--json",
-            "--quiet",
-            "--no-mlock",
-        ],
-    );
+    let model = Proc::model(&dog, &prefix, &["--json", "--quiet"]);
     let view = Proc::halfcar(
         &dog,
         "view",

@@ -114,6 +114,14 @@ impl Proc {
         Proc::spawn(dog, label, &crate::halfcar_bin(), &args)
     }
 
+    /// A model, `halfcar run --service-prefix <prefix> --no-mlock`, with
+    /// `extra` options (e.g. `--json`, `--quiet`, `--lock-step`).
+    pub fn model(dog: &Watchdog, prefix: &str, extra: &[&str]) -> Proc {
+        let mut args = vec!["run", "--service-prefix", prefix, "--no-mlock"];
+        args.extend_from_slice(extra);
+        Proc::halfcar(dog, "model", &args)
+    }
+
     pub fn pid(&self) -> u32 {
         self.child.as_ref().map_or(0, |c| c.id())
     }
