@@ -11,6 +11,10 @@ use halfcar_core::linear::{zero_order_hold, Isa};
 use halfcar_core::{equilibrium, modal, Input, LinearPlant, Plant, StepConfig};
 use std::hint::black_box;
 
+#[path = "interleaved.rs"]
+mod interleaved;
+use interleaved::interleaved_medians;
+
 fn benches(c: &mut Criterion) {
     let model = halfcar_sim::Sources::from_env()
         .load()
@@ -23,8 +27,11 @@ fn benches(c: &mut Criterion) {
     let config = StepConfig::default();
 
     let mut plant = LinearPlant::new(&lin, config, eq.state, Input::default()).unwrap();
+    // A road step without drive torque: the response stays bounded however
+    // many steps criterion takes (a torque would spin the wheels of the
+    // drag-free linear car past their bound in a long run).
     let input = Input {
-        torque: [0.0, 1.0],
+        torque: [0.0; 2],
         road_height: [1e-4, 0.0],
         road_rate: [0.0; 2],
     };
@@ -36,7 +43,7 @@ fn benches(c: &mut Criterion) {
     c.bench_function("linear/step, portable kernel", |b| {
         b.iter(|| portable.step(black_box(&input)).unwrap())
     });
-    side_by_side(&mut plant, &mut portable, &input);
+    side_by_side(&plant, &input);
     c.bench_function("linear/step + read outputs and energy", |b| {
         b.iter(|| {
             plant.step(black_box(&input)).unwrap();
@@ -63,30 +70,39 @@ fn benches(c: &mut Criterion) {
     });
 }
 
-/// Median ns per step of each plant over 201 interleaved rounds of 2000
-/// steps (short rounds: fewer of them hit by other processes).
-fn side_by_side(dispatched: &mut LinearPlant, portable: &mut LinearPlant, input: &Input) {
-    let mut samples = [Vec::new(), Vec::new()];
-    for _ in 0..201 {
-        for (plant, s) in [&mut *dispatched, &mut *portable]
-            .into_iter()
-            .zip(&mut samples)
-        {
-            let t = std::time::Instant::now();
-            for _ in 0..2_000 {
-                plant.step(black_box(input)).unwrap();
-            }
-            s.push(t.elapsed().as_nanos() as f64 / 2_000.0);
-        }
+/// Median ns per step of every kernel this CPU supports, over 201
+/// interleaved rounds of 2000 steps (short rounds: fewer of them hit by
+/// other processes), and each one's ratio to the portable kernel.
+fn side_by_side(plant: &LinearPlant, input: &Input) {
+    let kernels: Vec<Isa> = [Isa::Portable, Isa::Avx, Isa::Avx512]
+        .into_iter()
+        .filter(|k| k.is_supported())
+        .collect();
+    let mut plants: Vec<LinearPlant> = kernels
+        .iter()
+        .map(|&k| {
+            let mut p = plant.clone();
+            p.set_kernel(k);
+            p
+        })
+        .collect();
+    let mut work: Vec<Box<dyn FnMut() + '_>> = plants
+        .iter_mut()
+        .map(|p| Box::new(move || p.step(black_box(input)).unwrap()) as Box<dyn FnMut()>)
+        .collect();
+    let mut refs: Vec<&mut dyn FnMut()> = work.iter_mut().map(|w| &mut **w as _).collect();
+    let ns = interleaved_medians(&mut refs, 2_000, 201);
+    println!("\nlinear step side by side (median of 201 interleaved rounds of 2000 steps):");
+    for (k, t) in kernels.iter().zip(&ns) {
+        println!(
+            "  {:8} kernel {t:6.1} ns, {:.2}x the portable kernel",
+            k.name(),
+            t / ns[0]
+        );
     }
-    let [d, p] = samples.map(|mut s| {
-        s.sort_by(f64::total_cmp);
-        s[100]
-    });
     println!(
-        "\nlinear step side by side (median of 201 interleaved rounds): {} kernel {d:.1} ns, portable {p:.1} ns, ratio {:.2}\n",
-        dispatched.kernel().name(),
-        d / p
+        "  detected: {}\n",
+        halfcar_core::linear::dispatch::detect().name()
     );
 }
 

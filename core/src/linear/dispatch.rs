@@ -5,9 +5,9 @@
 //! whatever the vector width, so a kernel vectorised across rows gives the
 //! scalar code's bits (Rust never contracts `a * b + c` into an FMA).
 //! The portable kernel is what `no_std` targets and the firmware run; on
-//! x86_64 [`detect`] picks an AVX build of the same code when the CPU and the
-//! OS support it (cpuid and xgetbv, as `std::is_x86_feature_detected!` does,
-//! without needing `std`).
+//! x86_64 [`detect`] picks an AVX-512 or AVX build of the same code when the
+//! CPU and the OS support it (cpuid and xgetbv, as
+//! `std::is_x86_feature_detected!` does, without needing `std`).
 //!
 //! This is the only module of the core with `unsafe`: calling a
 //! `#[target_feature]` function from code compiled without that feature, and
@@ -25,6 +25,8 @@ pub enum Isa {
     Portable,
     /// The same code compiled with AVX (256-bit vectors), x86_64 only.
     Avx,
+    /// The same code compiled with AVX-512F (512-bit vectors), x86_64 only.
+    Avx512,
 }
 
 impl Isa {
@@ -33,6 +35,7 @@ impl Isa {
         match self {
             Isa::Portable => "portable",
             Isa::Avx => "avx",
+            Isa::Avx512 => "avx512",
         }
     }
 
@@ -40,7 +43,12 @@ impl Isa {
     pub fn is_supported(self) -> bool {
         match self {
             Isa::Portable => true,
-            Isa::Avx => detect() == Isa::Avx,
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx => x86::avx_usable(),
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx512 => x86::avx512_usable(),
+            #[cfg(not(target_arch = "x86_64"))]
+            Isa::Avx | Isa::Avx512 => false,
         }
     }
 }
@@ -49,6 +57,9 @@ impl Isa {
 pub fn detect() -> Isa {
     #[cfg(target_arch = "x86_64")]
     {
+        if x86::avx512_usable() {
+            return Isa::Avx512;
+        }
         if x86::avx_usable() {
             return Isa::Avx;
         }
@@ -64,6 +75,8 @@ pub(crate) fn apply<const R: usize>(isa: Isa, cols: &[[f64; R]], x: &[f64], u: &
     match isa {
         #[cfg(target_arch = "x86_64")]
         Isa::Avx => x86::apply_avx(cols, x, u),
+        #[cfg(target_arch = "x86_64")]
+        Isa::Avx512 => x86::apply_avx512(cols, x, u),
         _ => portable_kernel(cols, x, u),
     }
 }
@@ -96,37 +109,61 @@ pub(crate) fn portable<const R: usize>(cols: &[[f64; R]], x: &[f64], u: &[f64]) 
 
 #[cfg(target_arch = "x86_64")]
 mod x86 {
-    use core::arch::x86_64::{__cpuid, _xgetbv};
+    use core::arch::x86_64::{__cpuid, __cpuid_count, _xgetbv};
     use core::sync::atomic::{AtomicU8, Ordering};
 
-    /// 0 = not yet detected, 1 = no, 2 = yes.
-    static AVX: AtomicU8 = AtomicU8::new(0);
+    /// What the CPU and the OS support: 0 = not yet detected, then
+    /// `DETECTED` with the `AVX` and `AVX512` bits.
+    static FEATURES: AtomicU8 = AtomicU8::new(0);
+    const DETECTED: u8 = 1;
+    const AVX: u8 = 2;
+    const AVX512: u8 = 4;
 
-    /// AVX instructions exist and the OS saves the YMM registers.
-    pub fn avx_usable() -> bool {
-        match AVX.load(Ordering::Relaxed) {
+    fn features() -> u8 {
+        match FEATURES.load(Ordering::Relaxed) {
             0 => {
-                let yes = probe();
-                AVX.store(if yes { 2 } else { 1 }, Ordering::Relaxed);
-                yes
+                let f = DETECTED | probe();
+                FEATURES.store(f, Ordering::Relaxed);
+                f
             }
-            v => v == 2,
+            f => f,
         }
     }
 
-    fn probe() -> bool {
-        if __cpuid(0).eax < 1 {
-            return false;
+    /// AVX instructions exist and the OS saves the YMM registers.
+    pub fn avx_usable() -> bool {
+        features() & AVX != 0
+    }
+
+    /// AVX-512F instructions exist and the OS saves the ZMM and mask registers.
+    pub fn avx512_usable() -> bool {
+        features() & AVX512 != 0
+    }
+
+    fn probe() -> u8 {
+        let max_leaf = __cpuid(0).eax;
+        if max_leaf < 1 {
+            return 0;
         }
         let ecx = __cpuid(1).ecx;
         let (osxsave, avx) = (ecx & (1 << 27) != 0, ecx & (1 << 28) != 0);
         if !(osxsave && avx) {
-            return false;
+            return 0;
         }
         // SAFETY: cpuid says the OS enabled XSAVE (OSXSAVE), so `xgetbv` exists.
         let xcr0 = unsafe { xgetbv0() };
         // XMM (bit 1) and YMM (bit 2) state saved by the OS.
-        xcr0 & 0b110 == 0b110
+        if xcr0 & 0b110 != 0b110 {
+            return 0;
+        }
+        // AVX-512F: leaf 7 EBX bit 16; opmask, ZMM_Hi256 and Hi16_ZMM state
+        // (XCR0 bits 5 to 7) saved by the OS.
+        let avx512f = max_leaf >= 7 && __cpuid_count(7, 0).ebx & (1 << 16) != 0;
+        if avx512f && xcr0 & 0xe0 == 0xe0 {
+            AVX | AVX512
+        } else {
+            AVX
+        }
     }
 
     #[target_feature(enable = "xsave")]
@@ -139,12 +176,28 @@ mod x86 {
         super::portable(cols, x, u)
     }
 
+    #[target_feature(enable = "avx512f")]
+    fn avx512<const R: usize>(cols: &[[f64; R]], x: &[f64], u: &[f64]) -> [f64; R] {
+        super::portable(cols, x, u)
+    }
+
     #[inline]
     pub fn apply_avx<const R: usize>(cols: &[[f64; R]], x: &[f64], u: &[f64]) -> [f64; R] {
         if avx_usable() {
             // SAFETY: the CPU has AVX and the OS saves its registers (checked
             // just above, cached after the first call).
             unsafe { avx(cols, x, u) }
+        } else {
+            super::portable(cols, x, u)
+        }
+    }
+
+    #[inline]
+    pub fn apply_avx512<const R: usize>(cols: &[[f64; R]], x: &[f64], u: &[f64]) -> [f64; R] {
+        if avx512_usable() {
+            // SAFETY: the CPU has AVX-512F and the OS saves its registers
+            // (checked just above, cached after the first call).
+            unsafe { avx512(cols, x, u) }
         } else {
             super::portable(cols, x, u)
         }
@@ -168,7 +221,7 @@ mod tests {
             let cols: [[f64; 26]; 28] = core::array::from_fn(|_| core::array::from_fn(|_| next()));
             let z: [f64; 28] = core::array::from_fn(|_| next() * 1e3);
             let reference = portable(&cols, &z, &[]);
-            for isa in [Isa::Portable, Isa::Avx] {
+            for isa in [Isa::Portable, Isa::Avx, Isa::Avx512] {
                 if isa.is_supported() {
                     let y = apply(isa, &cols, &z[..22], &z[22..]);
                     assert!(y

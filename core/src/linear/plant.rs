@@ -21,7 +21,7 @@ use super::dispatch::{self, Isa};
 use super::expm::zero_order_hold;
 use super::linearize::{Linearization, OutputMap, NY};
 use super::NX;
-use crate::coords::{NQ, NU};
+use crate::coords::{NQ, NU, NZ};
 use crate::model::Energy;
 use crate::outputs::Outputs;
 use crate::simulator::{Plant, StepConfig, StepError};
@@ -129,6 +129,8 @@ pub struct LinearPlant {
     energy0: Energy,
     point: State,
     config: StepConfig,
+    /// `config.bounds` as one limit per `(q, q̇, s)` entry.
+    limits: [f64; NZ],
     state: State,
     /// Outputs at the current state, computed on first request.
     outputs: OnceCell<Outputs>,
@@ -167,6 +169,7 @@ impl LinearPlant {
             y0: lin.y0,
             energy0: lin.energy0,
             point: lin.point,
+            limits: config.bounds.limits(),
             config,
             state,
             outputs: OnceCell::new(),
@@ -289,9 +292,8 @@ impl Plant for LinearPlant {
         }
         // NaN or beyond the bounds (index in (q, q̇, s) order): refused, as
         // by the nonlinear plant, so that every output stays finite.
-        let limits = self.config.bounds.limits();
-        if let Some(i) = crate::bounds::first_violation(&limits, &state) {
-            let e = crate::bounds::OutOfBounds::at(i, &state, &limits);
+        if let Some(i) = crate::bounds::first_violation(&self.limits, &state) {
+            let e = crate::bounds::OutOfBounds::at(i, &state, &self.limits);
             return Err(if e.value.is_finite() {
                 StepError::OutOfBounds(e)
             } else {
