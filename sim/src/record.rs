@@ -5,11 +5,15 @@
 //! The CSV is formatted and written by a thread of its own (`batch`), fed
 //! with batches of rows through a bounded channel (the run waits only when
 //! the writer is a whole queue behind), so the run and the formatting share
-//! the machine's cores. Memory is bounded whatever the duration. The header is
-//! `name [unit]` per column; every number is written in the shortest form
-//! that reads back to the same bits (integers without a fraction, e.g. the
-//! step count; others as `ryu` prints them, e.g. `0.001`, `1.5e-7`; `NaN`,
-//! `inf`, `-inf`), so equal text means equal bits.
+//! the machine's cores. Formatting costs about three times the model step,
+//! so the writer formats the second half of each large batch on a helper
+//! thread while it formats the first: when the run waits for the writer,
+//! both cores format. Memory is bounded whatever the duration. The header
+//! is `name [unit]` per column; every number is written in the shortest
+//! form that reads back to the same bits (integers without a fraction, e.g.
+//! the step count; others as `zmij` prints them, the same text as `ryu`,
+//! e.g. `0.001`, `1.5e-7`; `NaN`, `inf`, `-inf`), so equal text means equal
+//! bits.
 
 use crate::batch::{Batched, Delivery, Sink, Sizes};
 use crate::output::temporary_beside;
@@ -43,20 +47,27 @@ pub fn csv_header() -> String {
 
 /// Write one row as a CSV line.
 pub fn write_csv_row(out: &mut impl Write, row: &[f64]) -> std::io::Result<()> {
-    let mut float = ryu::Buffer::new();
+    let mut line = Vec::with_capacity(32 * row.len());
+    append_csv_row(&mut line, row);
+    out.write_all(&line)
+}
+
+/// Append one row as a CSV line to `text`.
+pub fn append_csv_row(text: &mut Vec<u8>, row: &[f64]) {
+    let mut float = zmij::Buffer::new();
     let mut int = itoa::Buffer::new();
     for (i, &v) in row.iter().enumerate() {
         if i > 0 {
-            out.write_all(b",")?;
+            text.push(b',');
         }
-        out.write_all(number(v, &mut float, &mut int).as_bytes())?;
+        text.extend_from_slice(number(v, &mut float, &mut int).as_bytes());
     }
-    out.write_all(b"\n")
+    text.push(b'\n');
 }
 
 /// The text of one value: a whole number below 2^53 without a fraction
-/// (keeping `-0` apart from `0`), anything else in ryu's shortest form.
-fn number<'a>(v: f64, float: &'a mut ryu::Buffer, int: &'a mut itoa::Buffer) -> &'a str {
+/// (keeping `-0` apart from `0`), anything else in its shortest form.
+fn number<'a>(v: f64, float: &'a mut zmij::Buffer, int: &'a mut itoa::Buffer) -> &'a str {
     const EXACT: f64 = 9_007_199_254_740_992.0; // 2^53
     if v == v.trunc() && v.abs() < EXACT && !(v == 0.0 && v.is_sign_negative()) {
         int.format(v as i64)
@@ -71,10 +82,22 @@ fn number<'a>(v: f64, float: &'a mut ryu::Buffer, int: &'a mut itoa::Buffer) -> 
     }
 }
 
+/// Rows below which a batch is formatted on the writer thread alone
+/// (starting the helper costs about as much as formatting 20 rows).
+const SPLIT_ROWS: usize = 256;
+
 /// Writes record rows as CSV lines on the writer thread.
 struct CsvSink {
     out: std::io::BufWriter<std::fs::File>,
     shown: String,
+    /// The text of a batch's two halves (buffers reused batch after batch).
+    text: [Vec<u8>; 2],
+}
+
+fn append_csv_rows(text: &mut Vec<u8>, rows: &[[f64; ROW_LEN]]) {
+    for r in rows {
+        append_csv_row(text, r);
+    }
 }
 
 impl Sink for CsvSink {
@@ -82,10 +105,39 @@ impl Sink for CsvSink {
     type Done = ();
 
     fn write(&mut self, rows: &[[f64; ROW_LEN]]) -> Result<()> {
-        for r in rows {
-            write_csv_row(&mut self.out, r)
+        let [first, second] = &mut self.text;
+        first.clear();
+        second.clear();
+        let (a, b) = rows.split_at(if rows.len() < SPLIT_ROWS {
+            rows.len()
+        } else {
+            rows.len() / 2
+        });
+        std::thread::scope(|scope| {
+            // Without a helper (none could start), this thread does it all.
+            let helper = (!b.is_empty())
+                .then(|| {
+                    std::thread::Builder::new()
+                        .name("halfcar-csv-2".into())
+                        .spawn_scoped(scope, || append_csv_rows(second, b))
+                        .ok()
+                })
+                .flatten();
+            append_csv_rows(first, a);
+            match helper {
+                Some(h) => h.join().expect("CSV formatting does not panic"),
+                None => append_csv_rows(first, b),
+            }
+        });
+        for text in &self.text {
+            self.out
+                .write_all(text)
                 .with_context(|| format!("cannot write {}", self.shown))?;
         }
+        self.out
+            .flush()
+            .with_context(|| format!("cannot write {}", self.shown))?;
+        start_writeback(self.out.get_ref());
         Ok(())
     }
 
@@ -99,6 +151,25 @@ impl Sink for CsvSink {
             .sync_data()
             .with_context(|| format!("cannot write {shown}"))
     }
+}
+
+/// Ask the kernel to start writing `file`'s dirty pages to disk now,
+/// without waiting, so that the `sync_data` that completes the file has
+/// only the last batch left to wait for (it took 20 ms for the 56 MB of a
+/// 60 s run when the whole file was left to it). Advisory: where it fails
+/// or does not exist, `sync_data` still does all the work.
+fn start_writeback(file: &std::fs::File) {
+    #[cfg(target_os = "linux")]
+    {
+        use std::os::fd::AsRawFd;
+        // SAFETY: `sync_file_range` only reads its integer arguments; the
+        // descriptor is open for as long as `file` is borrowed.
+        unsafe {
+            libc::sync_file_range(file.as_raw_fd(), 0, 0, libc::SYNC_FILE_RANGE_WRITE);
+        }
+    }
+    #[cfg(not(target_os = "linux"))]
+    let _ = file;
 }
 
 /// A CSV file of record rows, written by its own thread (`batch`, losing
@@ -121,6 +192,7 @@ impl CsvRows {
         let sink = CsvSink {
             out,
             shown: path.display().to_string(),
+            text: Default::default(),
         };
         Ok(CsvRows {
             path: path.to_path_buf(),
@@ -305,5 +377,32 @@ mod tests {
                 "{v:e} written as {field}"
             );
         }
+    }
+
+    #[test]
+    fn a_csv_split_across_threads_keeps_every_row_in_order() {
+        let dir = std::env::temp_dir().join(format!("halfcar-csv-split-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("rows.csv");
+        // Full batches (split in two) and a short last one (not split).
+        let rows: Vec<[f64; ROW_LEN]> = (0..2 * SIZES.batch + SPLIT_ROWS / 2)
+            .map(|i| std::array::from_fn(|c| i as f64 + c as f64 / 7.0))
+            .collect();
+        let mut csv = CsvRows::create(&path).unwrap();
+        for r in &rows {
+            csv.push(r).unwrap();
+        }
+        assert_eq!(csv.finish().unwrap(), path);
+        let mut expected = format!("{}\n", csv_header()).into_bytes();
+        for r in &rows {
+            append_csv_row(&mut expected, r);
+        }
+        let written = std::fs::read(&path).unwrap();
+        std::fs::remove_dir_all(&dir).unwrap();
+        assert_eq!(written.len(), expected.len());
+        assert!(
+            written == expected,
+            "the rows differ from one thread's text"
+        );
     }
 }
