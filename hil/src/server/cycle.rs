@@ -143,7 +143,17 @@ pub struct Cycle<'q> {
     response: Box<ControlResponse>,
     sample: StateSample,
     step_errors: u64,
+    /// Lock-step without a log of every step: when the next answer goes to
+    /// the slow thread for the status line [ns, `now_ns`].
+    status_due_ns: u64,
 }
+
+/// Lock-step without a log of every step: at most one answer per this
+/// period goes to the slow thread, for the status line (which shows the
+/// latest state twice a second) [ns]. At 400 000 requests a second,
+/// queueing every answer kept that thread copying samples on the client's
+/// CPU.
+const STATUS_PERIOD_NS: u64 = 1_000_000;
 
 impl<'q> Cycle<'q> {
     /// A cycle at the plant's current state; `input0` is the input in effect.
@@ -180,6 +190,7 @@ impl<'q> Cycle<'q> {
             response: Box::new(ControlResponse::ZERO),
             sample,
             step_errors: 0,
+            status_due_ns: 0,
         }
     }
 
@@ -388,7 +399,11 @@ impl<'q> Cycle<'q> {
         }
         // The status line follows the answers even without a CSV.
         if !self.log_every_step {
-            self.enqueue_log();
+            let now = now_ns();
+            if now >= self.status_due_ns || self.stopping() {
+                self.status_due_ns = now + STATUS_PERIOD_NS;
+                self.enqueue_log();
+            }
         }
         taken > 0
     }
