@@ -27,6 +27,8 @@ use halfcar_core::{AnyPlant, Input, Plant};
 use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use std::sync::mpsc::{sync_channel, Receiver, SyncSender};
+use std::thread::JoinHandle;
 use std::time::Duration;
 
 /// Rows per batch handed to the writer thread, batches in flight at most.
@@ -83,15 +85,65 @@ fn number<'a>(v: f64, float: &'a mut zmij::Buffer, int: &'a mut itoa::Buffer) ->
 }
 
 /// Rows below which a batch is formatted on the writer thread alone
-/// (starting the helper costs about as much as formatting 20 rows).
+/// (handing half to the helper costs about as much as formatting 20 rows).
 const SPLIT_ROWS: usize = 256;
 
-/// Writes record rows as CSV lines on the writer thread.
+type Rows = Vec<[f64; ROW_LEN]>;
+
+/// A thread of its own that formats the rows it is given, for as long as
+/// the CSV is written. Long-lived, so the scheduler spreads it and the
+/// writer over the cores (a thread started per batch stayed on the
+/// writer's core, cache-hot, and the halves ran one after the other).
+struct Helper {
+    work: Option<SyncSender<(Rows, Vec<u8>)>>,
+    done: Receiver<(Rows, Vec<u8>)>,
+    thread: Option<JoinHandle<()>>,
+}
+
+impl Helper {
+    /// `None` if no thread could be started (the writer then formats all).
+    fn start() -> Option<Helper> {
+        let (work, todo) = sync_channel::<(Rows, Vec<u8>)>(1);
+        let (give, done) = sync_channel(1);
+        let thread = std::thread::Builder::new()
+            .name("halfcar-csv-2".into())
+            .spawn(move || {
+                for (rows, mut text) in todo {
+                    text.clear();
+                    append_csv_rows(&mut text, &rows);
+                    if give.send((rows, text)).is_err() {
+                        break;
+                    }
+                }
+            })
+            .ok()?;
+        Some(Helper {
+            work: Some(work),
+            done,
+            thread: Some(thread),
+        })
+    }
+}
+
+impl Drop for Helper {
+    fn drop(&mut self) {
+        self.work = None;
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+/// Writes record rows as CSV lines on the writer thread (and its helper).
 struct CsvSink {
     out: std::io::BufWriter<std::fs::File>,
     shown: String,
-    /// The text of a batch's two halves (buffers reused batch after batch).
+    helper: Option<Helper>,
+    /// The rows and text of a batch's two halves (reused batch after batch).
+    rows: Rows,
     text: [Vec<u8>; 2],
+    /// Bytes written so far [B].
+    written: u64,
 }
 
 fn append_csv_rows(text: &mut Vec<u8>, rows: &[[f64; ROW_LEN]]) {
@@ -100,11 +152,10 @@ fn append_csv_rows(text: &mut Vec<u8>, rows: &[[f64; ROW_LEN]]) {
     }
 }
 
-impl Sink for CsvSink {
-    type Item = [f64; ROW_LEN];
-    type Done = ();
-
-    fn write(&mut self, rows: &[[f64; ROW_LEN]]) -> Result<()> {
+impl CsvSink {
+    /// Format `rows` into `self.text`, the second half on the helper when
+    /// there are enough of them.
+    fn format(&mut self, rows: &[[f64; ROW_LEN]]) {
         let [first, second] = &mut self.text;
         first.clear();
         second.clear();
@@ -113,31 +164,51 @@ impl Sink for CsvSink {
         } else {
             rows.len() / 2
         });
-        std::thread::scope(|scope| {
-            // Without a helper (none could start), this thread does it all.
-            let helper = (!b.is_empty())
-                .then(|| {
-                    std::thread::Builder::new()
-                        .name("halfcar-csv-2".into())
-                        .spawn_scoped(scope, || append_csv_rows(second, b))
-                        .ok()
-                })
-                .flatten();
+        if b.is_empty() {
             append_csv_rows(first, a);
-            match helper {
-                Some(h) => h.join().expect("CSV formatting does not panic"),
-                None => append_csv_rows(first, b),
-            }
+            return;
+        }
+        let handed = self.helper.as_ref().is_some_and(|h| {
+            let mut half = std::mem::take(&mut self.rows);
+            half.clear();
+            half.extend_from_slice(b);
+            let text = std::mem::take(second);
+            h.work
+                .as_ref()
+                .is_some_and(|w| w.send((half, text)).is_ok())
         });
+        append_csv_rows(first, a);
+        let back = handed.then(|| self.helper.as_ref().map(|h| h.done.recv()));
+        match back.flatten() {
+            Some(Ok((half, text))) => {
+                self.rows = half;
+                *second = text;
+            }
+            // No helper, or it stopped: this thread does it all.
+            _ => {
+                self.helper = None;
+                append_csv_rows(first, b);
+            }
+        }
+    }
+}
+
+impl Sink for CsvSink {
+    type Item = [f64; ROW_LEN];
+    type Done = ();
+
+    fn write(&mut self, rows: &[[f64; ROW_LEN]]) -> Result<()> {
+        self.format(rows);
         for text in &self.text {
             self.out
                 .write_all(text)
                 .with_context(|| format!("cannot write {}", self.shown))?;
+            self.written += text.len() as u64;
         }
         self.out
             .flush()
             .with_context(|| format!("cannot write {}", self.shown))?;
-        start_writeback(self.out.get_ref());
+        start_writeback(self.out.get_ref(), self.written);
         Ok(())
     }
 
@@ -153,23 +224,32 @@ impl Sink for CsvSink {
     }
 }
 
-/// Ask the kernel to start writing `file`'s dirty pages to disk now,
+/// Ask the kernel to start writing `file`'s first `end` bytes to disk now,
 /// without waiting, so that the `sync_data` that completes the file has
-/// only the last batch left to wait for (it took 20 ms for the 56 MB of a
-/// 60 s run when the whole file was left to it). Advisory: where it fails
-/// or does not exist, `sync_data` still does all the work.
-fn start_writeback(file: &std::fs::File) {
+/// only the tail left to wait for (it took 20 ms for the 56 MB of a 60 s
+/// run when the whole file was left to it). Only whole pages: a page under
+/// writeback cannot be written to until the disk has it, so the partial
+/// last page, which the next batch appends to, is left alone (including it
+/// made those appends wait ~10 ms each). Advisory: where it fails or does
+/// not exist, `sync_data` still does all the work.
+fn start_writeback(file: &std::fs::File, end: u64) {
     #[cfg(target_os = "linux")]
     {
         use std::os::fd::AsRawFd;
-        // SAFETY: `sync_file_range` only reads its integer arguments; the
-        // descriptor is open for as long as `file` is borrowed.
+        // SAFETY: `sysconf` and `sync_file_range` only read their integer
+        // arguments; the descriptor is open while `file` is borrowed.
         unsafe {
-            libc::sync_file_range(file.as_raw_fd(), 0, 0, libc::SYNC_FILE_RANGE_WRITE);
+            let page = u64::try_from(libc::sysconf(libc::_SC_PAGESIZE))
+                .unwrap_or(4096)
+                .max(1);
+            let whole = (end / page * page) as libc::off64_t;
+            if whole > 0 {
+                libc::sync_file_range(file.as_raw_fd(), 0, whole, libc::SYNC_FILE_RANGE_WRITE);
+            }
         }
     }
     #[cfg(not(target_os = "linux"))]
-    let _ = file;
+    let _ = (file, end);
 }
 
 /// A CSV file of record rows, written by its own thread (`batch`, losing
@@ -187,12 +267,16 @@ impl CsvRows {
         let file = std::fs::File::create(&tmp)
             .with_context(|| format!("cannot write {}", path.display()))?;
         let mut out = std::io::BufWriter::with_capacity(1 << 16, file);
-        writeln!(out, "{}", csv_header())
+        let header = format!("{}\n", csv_header());
+        out.write_all(header.as_bytes())
             .with_context(|| format!("cannot write {}", path.display()))?;
         let sink = CsvSink {
             out,
             shown: path.display().to_string(),
+            helper: Helper::start(),
+            rows: Vec::new(),
             text: Default::default(),
+            written: header.len() as u64,
         };
         Ok(CsvRows {
             path: path.to_path_buf(),
