@@ -32,10 +32,17 @@ def main():
         ("offline loop without CSV (trace only)",
          f"{core['offline_no_csv_step_ns']:.0f} ns per step",
          f"{core['offline_no_csv_real_time_factor']:.0f}× real time"),
+        ("offline loop recording nothing",
+         f"{core['offline_bare_step_ns']:.0f} ns per step",
+         f"{core['offline_bare_per_rk4']:.2f}× the RK4 step (road and grip sampled at every stage)"),
         ("formatting one CSV row on one thread (the writer's work per step)",
          f"{core['csv_row_format_ns']:.0f} ns",
          f"{core['csv_numbers_per_row']} numbers, {core['csv_row_bytes']:.0f} bytes; "
          f"{core['csv_row_format_ns'] / core['csv_numbers_per_row']:.1f} ns per number"),
+        (f"best `simulate` with a CSV of every channel can do on {core['cores']:.0f} cores",
+         f"{core['offline_csv_bound_step_ns']:.0f} ns per step",
+         f"{core['offline_csv_bound_real_time_factor']:.0f}× real time: "
+         "(loop without CSV + one row's formatting) / cores"),
         (f"one linear step (22 states, 6 inputs, {core['linear_kernel']} kernel)",
          f"{core['linear_step_ns']:.0f} ns", f"{core['linear_step_ns'] / core['rk4_step_ns']:.2f}× the RK4 step"),
     ]

@@ -13,7 +13,7 @@ use halfcar_core::record::{row, ROW_LEN};
 use halfcar_core::{
     equilibrium, ContactLaw, Evaluation, Input, LinearPlant, Plant, Simulator, StepConfig,
 };
-use halfcar_sim::record::{write_csv_row, Recorder};
+use halfcar_sim::record::{append_csv_row, Recorder};
 use halfcar_sim::run::plant_for;
 use halfcar_sim::{Scenario, Sources};
 use std::hint::black_box;
@@ -23,20 +23,43 @@ use std::time::Instant;
 mod interleaved;
 use interleaved::interleaved_medians;
 
-/// Wall time [s] of the offline run of `scenario` for `duration` seconds as
-/// `halfcar simulate` does it: the one run loop, a CSV of every channel
-/// streamed to `csv` (when given) and the bounded trace for the pictures.
-fn offline_run(setup: &halfcar_sim::Setup, duration: f64, csv: Option<&std::path::Path>) -> f64 {
+/// What an offline run records.
+#[derive(Clone, Copy)]
+enum Recording<'a> {
+    /// Nothing: the run loop alone (`simulate --record-every` beyond the run).
+    Nothing,
+    /// Every row to the bounded trace of the pictures, no CSV.
+    Trace,
+    /// As `halfcar simulate` does: a CSV of every channel streamed to the
+    /// file, and the trace.
+    CsvAndTrace(&'a std::path::Path),
+}
+
+/// Wall time [s] of the offline run of `scenario` for `duration` seconds
+/// through the one run loop, recording `what`.
+fn offline_run(setup: &halfcar_sim::Setup, duration: f64, what: Recording) -> f64 {
     let mut scenario: Scenario = setup.scenario.clone();
     scenario.duration = duration;
     let mut plant = plant_for(&setup.model, &scenario).expect("plant");
     let t = Instant::now();
-    let mut recorder = Recorder::new(scenario.steps(), 1).with_trace();
-    if let Some(path) = csv {
-        recorder = recorder.with_csv(path).expect("CSV file");
+    let mut recorder = match what {
+        Recording::Nothing => None,
+        Recording::Trace => Some(Recorder::new(scenario.steps(), 1).with_trace()),
+        Recording::CsvAndTrace(path) => Some(
+            Recorder::new(scenario.steps(), 1)
+                .with_trace()
+                .with_csv(path)
+                .expect("CSV file"),
+        ),
+    };
+    let mut observers: Vec<&mut dyn halfcar_sim::Observer> = Vec::new();
+    if let Some(r) = recorder.as_mut() {
+        observers.push(r);
     }
-    halfcar_sim::run(&mut plant, &setup.model, &scenario, &mut [&mut recorder]).expect("run");
-    recorder.finish().expect("CSV written");
+    halfcar_sim::run(&mut plant, &setup.model, &scenario, &mut observers).expect("run");
+    if let Some(mut r) = recorder {
+        r.finish().expect("CSV written");
+    }
     t.elapsed().as_secs_f64()
 }
 
@@ -91,7 +114,7 @@ fn main() {
         &mut [&mut || {
             text.clear();
             for r in &rows {
-                write_csv_row(&mut text, r).unwrap();
+                append_csv_row(&mut text, r);
             }
             black_box(&text);
         }],
@@ -134,18 +157,33 @@ fn main() {
     } else {
         (scenario.duration.max(20.0), 10.0, 5)
     };
-    let best = |duration: f64, csv: Option<&std::path::Path>| {
+    let best = |duration: f64, what: Recording| {
         (0..reps)
-            .map(|_| offline_run(&setup, duration, csv))
+            .map(|_| offline_run(&setup, duration, what))
             .fold(f64::INFINITY, f64::min)
     };
-    let (long_s, short_s) = (best(long, Some(&csv)), best(short, Some(&csv)));
+    let with_csv = Recording::CsvAndTrace(&csv);
+    let (long_s, short_s) = (best(long, with_csv), best(short, with_csv));
     let csv_bytes = std::fs::metadata(&csv).map(|m| m.len()).unwrap_or(0);
-    let (long_trace_s, short_trace_s) = (best(long, None), best(short, None));
+    let (long_trace_s, short_trace_s) =
+        (best(long, Recording::Trace), best(short, Recording::Trace));
+    let (long_bare_s, short_bare_s) = (
+        best(long, Recording::Nothing),
+        best(short, Recording::Nothing),
+    );
     let _ = std::fs::remove_dir_all(&dir);
     let per_step = |l: f64, s: f64| (l - s) * 1e9 / ((long - short) / dt);
     let offline_ns = per_step(long_s, short_s);
     let offline_trace_ns = per_step(long_trace_s, short_trace_s);
+    let offline_bare_ns = per_step(long_bare_s, short_bare_s);
+    // With a CSV of every step, each step costs the loop and its row
+    // (`offline_trace_ns`) on the run's thread and a row's formatting on
+    // the writer and its helper: on `cores` cores no schedule does better
+    // than the total spread over all of them, nor than the run's thread.
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get()) as f64;
+    let bound_ns = ((offline_trace_ns + format_ns) / cores)
+        .max(offline_trace_ns)
+        .max(format_ns / cores.min(2.0));
 
     let json = serde_json::json!({
         "quick": quick,
@@ -164,6 +202,11 @@ fn main() {
         "offline_per_rk4": offline_ns / rk4_ns,
         "offline_no_csv_step_ns": offline_trace_ns,
         "offline_no_csv_real_time_factor": long / long_trace_s,
+        "offline_bare_step_ns": offline_bare_ns,
+        "offline_bare_per_rk4": offline_bare_ns / rk4_ns,
+        "cores": cores,
+        "offline_csv_bound_step_ns": bound_ns,
+        "offline_csv_bound_real_time_factor": dt * 1e9 / bound_ns,
         "csv_bytes_short_run": csv_bytes,
         "csv_row_format_ns": format_ns,
         "csv_row_bytes": row_bytes,

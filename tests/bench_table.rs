@@ -6,13 +6,15 @@ use halfcar_suite::{halfcar_bin, temp_dir};
 use std::process::Command;
 
 /// The rows the table must have (the start of each row's first cell).
-const ROWS: [&str; 13] = [
+const ROWS: [&str; 15] = [
     "one model evaluation",
     "one RK4 step at 1 ms",
     "offline `simulate` loop per step",
     "offline `simulate` 4 s run",
     "offline loop without CSV",
+    "offline loop recording nothing",
     "formatting one CSV row",
+    "best `simulate` with a CSV of every channel",
     "one linear step",
     "1 kHz cyclictest wake-up p50",
     "1 kHz halfcar loop wake-up p50",

@@ -19,10 +19,17 @@ pub struct Trace {
     pub names: Vec<String>,
     /// SI unit of each column.
     pub units: Vec<String>,
-    /// The data, one vector per column.
+    /// The data, one vector per column (complete after `finish`).
     pub columns: Vec<Vec<f64>>,
+    /// Rows not yet moved into `columns` (kept whole: up to `PENDING`).
+    pending: Vec<[f64; ROW_LEN]>,
     thinning: Option<Thinning>,
 }
+
+/// Rows collected before they are moved into the columns together: one
+/// copy per row, then each column extended by a run of values, costs a
+/// third of pushing every value to its column as the row comes.
+const PENDING: usize = 64;
 
 /// The bucket being filled while thinning.
 #[derive(Clone, Debug)]
@@ -53,6 +60,7 @@ impl Trace {
             names: COLUMNS.iter().map(column_name).collect(),
             units: COLUMNS.iter().map(|c| c.unit.to_string()).collect(),
             columns: vec![Vec::new(); ROW_LEN],
+            pending: Vec::new(),
             thinning: None,
         }
     }
@@ -79,11 +87,15 @@ impl Trace {
         t
     }
 
-    /// Append one record row.
+    /// Append one record row (in `columns` after `finish`).
     pub fn push(&mut self, row: &[f64; ROW_LEN]) {
         let Some(th) = self.thinning.as_mut() else {
-            for (col, v) in self.columns.iter_mut().zip(row) {
-                col.push(*v);
+            if self.pending.capacity() == 0 {
+                self.pending.reserve_exact(PENDING);
+            }
+            self.pending.push(*row);
+            if self.pending.len() == PENDING {
+                self.move_pending();
             }
             return;
         };
@@ -107,9 +119,18 @@ impl Trace {
         }
     }
 
-    /// Close a partly filled bucket (call once after the last row).
+    /// Move the last rows into the columns, or close a partly filled
+    /// bucket (call once after the last row).
     pub fn finish(&mut self) {
+        self.move_pending();
         self.flush();
+    }
+
+    fn move_pending(&mut self) {
+        for (i, col) in self.columns.iter_mut().enumerate() {
+            col.extend(self.pending.iter().map(|r| r[i]));
+        }
+        self.pending.clear();
     }
 
     fn flush(&mut self) {
@@ -166,16 +187,22 @@ mod tests {
 
     #[test]
     fn short_runs_are_kept_whole() {
-        let mut t = Trace::bounded(10);
-        for i in 0..10 {
-            t.push(&row(i as f64, (i * i) as f64));
+        // Fewer rows than are moved at once, and many times as many plus a
+        // few (the last ones moved by `finish`).
+        for n in [10, 7 * PENDING + 5] {
+            let mut t = Trace::bounded(n as u64);
+            for i in 0..n {
+                t.push(&row(i as f64, (i * i) as f64));
+            }
+            t.finish();
+            assert!(!t.is_thinned());
+            assert_eq!(t.len(), n);
+            assert_eq!(
+                t.column("speed").unwrap(),
+                (0..n).map(|i| (i * i) as f64).collect::<Vec<_>>()
+            );
+            assert!(t.columns.iter().all(|c| c.len() == n));
         }
-        t.finish();
-        assert!(!t.is_thinned());
-        assert_eq!(
-            t.column("speed").unwrap(),
-            (0..10).map(|i| (i * i) as f64).collect::<Vec<_>>()
-        );
     }
 
     #[test]
