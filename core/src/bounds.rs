@@ -39,6 +39,7 @@ use crate::coords::{
 };
 use crate::integrator::Integrator;
 use crate::params::Params;
+use crate::real::Real;
 use crate::state::State;
 use core::fmt;
 
@@ -49,23 +50,23 @@ use core::fmt;
 pub struct StateBounds {
     /// `|ẋ_f|`, `|ẏ_f|`, `|ẏ_tk|` [m/s]. Default 150 (540 km/h; the car's
     /// top speed is ≈ 35 m/s).
-    pub max_speed: f64,
+    pub max_speed: Real,
     /// `|θ̇_wk|`, `|θ̇_tk|` [rad/s]. Default 3000 (660 m/s of tread at
     /// `r0` = 0.22 m; bearing friction holds a free wheel under the largest
     /// input torque, 5000 N·m, below 630 rad/s).
-    pub max_wheel_rate: f64,
+    pub max_wheel_rate: Real,
     /// `|θ̇_f|`, `|β̇_k|` [rad/s]. Default 500 (a road rate of 50 m/s, the
     /// input limit, moves a link at ≈ 150 rad/s).
-    pub max_body_rate: f64,
+    pub max_body_rate: Real,
     /// `|x_f|`, `|s_k|` [m]. Default 1e7 (10 000 km).
-    pub max_distance: f64,
+    pub max_distance: Real,
     /// `|y_f|`, `|y_tk|` [m] from the road datum. Default 1e4.
-    pub max_height: f64,
+    pub max_height: Real,
     /// `|θ_wk|`, `|θ_tk|` [rad] (they grow while driving). Default 1e8
     /// (22 000 km of rolling at `r0` = 0.22 m).
-    pub max_wheel_angle: f64,
+    pub max_wheel_angle: Real,
     /// `|θ_f|`, `|β_k|` [rad] (never wrapped). Default 1000.
-    pub max_body_angle: f64,
+    pub max_body_angle: Real,
 }
 
 impl Default for StateBounds {
@@ -84,7 +85,7 @@ impl Default for StateBounds {
 
 impl StateBounds {
     /// The bound of each entry of `(q, q̇, s)`, in that order.
-    pub fn limits(&self) -> [f64; NZ] {
+    pub fn limits(&self) -> [Real; NZ] {
         core::array::from_fn(|i| match i {
             i if i < NQ => match i {
                 THETA_F | BETA_F | BETA_R => self.max_body_angle,
@@ -116,7 +117,7 @@ impl StateBounds {
 /// Index in `(q, q̇, s)` order of the first entry that is NaN or beyond its
 /// limit. One branch-free pass; the index is searched only on failure.
 #[inline(always)]
-pub(crate) fn first_violation(limits: &[f64; NZ], state: &State) -> Option<usize> {
+pub(crate) fn first_violation(limits: &[Real; NZ], state: &State) -> Option<usize> {
     let mut bad = false;
     for i in 0..NQ {
         bad |= !within(state.q[i], limits[i]);
@@ -133,12 +134,12 @@ pub(crate) fn first_violation(limits: &[f64; NZ], state: &State) -> Option<usize
 
 /// `|v| ≤ bound`; false for NaN.
 #[inline(always)]
-fn within(v: f64, bound: f64) -> bool {
+fn within(v: Real, bound: Real) -> bool {
     v.abs() <= bound
 }
 
 /// Entry `i` of `(q, q̇, s)`.
-pub(crate) fn entry(state: &State, i: usize) -> f64 {
+pub(crate) fn entry(state: &State, i: usize) -> Real {
     match i {
         i if i < NQ => state.q[i],
         i if i < 2 * NQ => state.qd[i - NQ],
@@ -164,15 +165,15 @@ pub struct OutOfBounds {
     /// Index in `(q, q̇, s)` order (`entry_name` names it).
     pub index: usize,
     /// Its value, in its unit.
-    pub value: f64,
+    pub value: Real,
     /// The bound it broke, in its unit.
-    pub bound: f64,
+    pub bound: Real,
     /// Set when a step produced it: the integrator's stability limit.
     pub stability: Option<StabilityHint>,
 }
 
 impl OutOfBounds {
-    pub(crate) fn at(index: usize, state: &State, limits: &[f64; NZ]) -> OutOfBounds {
+    pub(crate) fn at(index: usize, state: &State, limits: &[Real; NZ]) -> OutOfBounds {
         OutOfBounds {
             index,
             value: entry(state, index),
@@ -220,15 +221,15 @@ pub struct StabilityHint {
     /// The method.
     pub integrator: Integrator,
     /// The substep in use `dt / substeps` [s].
-    pub substep: f64,
+    pub substep: Real,
     /// The largest stable substep at the stiffest mode [s] (infinite for
     /// an A-stable method).
-    pub stable_substep: f64,
+    pub stable_substep: Real,
     /// Substeps per step that make the substep stable with the same `dt`.
     pub substeps: u64,
     /// The stiffest mode `ω_max` [rad/s] (for a diverged anchor, at least
     /// the tread relaxation rate `k_x / c_x` [1/s]).
-    pub omega_max: f64,
+    pub omega_max: Real,
 }
 
 impl fmt::Display for StabilityHint {
@@ -247,14 +248,14 @@ impl fmt::Display for StabilityHint {
 
 /// The estimate `ω_max` [rad/s] of the stiffest mode of `params` (module
 /// docs): an upper bound of the linearized model's largest `|λ|`.
-pub fn stiffest_mode(p: &Params) -> f64 {
-    let sq = |v: f64| v * v;
+pub fn stiffest_mode(p: &Params) -> Real {
+    let sq = |v: Real| v * v;
     let tire_vertical = (2.0 * p.k_r + p.k_c) / p.m_t;
-    let hub = |k_s: f64, l: f64| (2.0 * p.k_r + (k_s + p.k_bump) / sq(l)) / p.m_w;
+    let hub = |k_s: Real, l: Real| (2.0 * p.k_r + (k_s + p.k_bump) / sq(l)) / p.m_w;
     let hub_vertical = hub(p.k_s_f, p.l_f).max(hub(p.k_s_r, p.l_r));
     let tire_rotation = (2.0 * p.k_tq + p.k_x * sq(p.r0)) / p.j_t;
     let wheel_rotation = 2.0 * p.k_tq / p.j_w;
-    libm::sqrt(
+    crate::real::sqrt(
         tire_vertical
             .max(hub_vertical)
             .max(tire_rotation)
@@ -265,7 +266,7 @@ pub fn stiffest_mode(p: &Params) -> f64 {
 impl Integrator {
     /// `h · |λ|` up to which the method is stable on any damped mode
     /// (module docs); `None` for the A-stable linearly implicit Euler.
-    pub const fn stability_radius(self) -> Option<f64> {
+    pub const fn stability_radius(self) -> Option<Real> {
         match self {
             Integrator::Rk4 => Some(2.6),
             Integrator::SemiImplicitEuler => Some(1.8),
@@ -275,10 +276,10 @@ impl Integrator {
 
     /// The largest stable substep [s] for the stiffest mode `omega_max`
     /// [rad/s] (infinite for an A-stable method).
-    pub fn stable_substep(self, omega_max: f64) -> f64 {
+    pub fn stable_substep(self, omega_max: Real) -> Real {
         match self.stability_radius() {
             Some(r) if omega_max > 0.0 => r / omega_max,
-            _ => f64::INFINITY,
+            _ => Real::INFINITY,
         }
     }
 }
@@ -286,12 +287,12 @@ impl Integrator {
 impl StabilityHint {
     /// The hint for `integrator` at step `dt` [s] with `substeps`, for the
     /// stiffest mode `omega_max` [rad/s].
-    pub fn new(integrator: Integrator, dt: f64, substeps: u32, omega_max: f64) -> StabilityHint {
+    pub fn new(integrator: Integrator, dt: Real, substeps: u32, omega_max: Real) -> StabilityHint {
         let stable_substep = integrator.stable_substep(omega_max);
-        let needed = libm::ceil(dt / stable_substep);
+        let needed = crate::real::ceil(dt / stable_substep);
         StabilityHint {
             integrator,
-            substep: dt / substeps as f64,
+            substep: dt / substeps as Real,
             stable_substep,
             substeps: if needed.is_finite() && needed >= 1.0 {
                 needed as u64

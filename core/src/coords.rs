@@ -1,6 +1,8 @@
 //! Generalized coordinates, inputs and axles: the index order is part of the
 //! interface (docs/model.md §2 and §5).
 
+use crate::real::Real;
+
 /// Number of generalized coordinates.
 pub const NQ: usize = 11;
 /// Number of tire contact anchors (one per axle).
@@ -101,17 +103,17 @@ impl Axle {
         }
     }
     /// Sign that turns `beta − theta_f − beta_0` into the compression angle `psi`.
-    pub(crate) const fn compression_sign(self) -> f64 {
+    pub(crate) const fn compression_sign(self) -> Real {
         match self {
             Axle::Front => 1.0,
             Axle::Rear => -1.0,
         }
     }
     /// Link angle at zero compression relative to the frame [rad].
-    pub(crate) const fn link_neutral(self) -> f64 {
+    pub(crate) const fn link_neutral(self) -> Real {
         match self {
             Axle::Front => 0.0,
-            Axle::Rear => core::f64::consts::PI,
+            Axle::Rear => crate::real::consts::PI,
         }
     }
     /// "F" or "R".

@@ -23,6 +23,7 @@
 //! [`GripTable`] are ready-made profiles over borrowed slices (a firmware
 //! can keep them in `static`s), which the host's scenario files build on.
 
+use crate::real::Real;
 use core::fmt;
 
 /// A friction-coefficient profile `μ(x)` along the road.
@@ -34,12 +35,12 @@ pub trait GripSource {
     /// Friction coefficient `μ` [1] at the horizontal position `x` [m];
     /// `nominal` is the car's `Params::mu`, for profiles that keep it
     /// outside their features.
-    fn mu(&self, x: f64, nominal: f64) -> f64;
+    fn mu(&self, x: Real, nominal: Real) -> Real;
 }
 
 impl<G: GripSource + ?Sized> GripSource for &G {
     #[inline(always)]
-    fn mu(&self, x: f64, nominal: f64) -> f64 {
+    fn mu(&self, x: Real, nominal: Real) -> Real {
         (**self).mu(x, nominal)
     }
 }
@@ -50,18 +51,18 @@ pub struct Nominal;
 
 impl GripSource for Nominal {
     #[inline(always)]
-    fn mu(&self, _x: f64, nominal: f64) -> f64 {
+    fn mu(&self, _x: Real, nominal: Real) -> Real {
         nominal
     }
 }
 
 /// One `μ` [1] everywhere, whatever the car's parameter.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Uniform(pub f64);
+pub struct Uniform(pub Real);
 
 impl GripSource for Uniform {
     #[inline(always)]
-    fn mu(&self, _x: f64, _nominal: f64) -> f64 {
+    fn mu(&self, _x: Real, _nominal: Real) -> Real {
         self.0
     }
 }
@@ -70,11 +71,11 @@ impl GripSource for Uniform {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Patch {
     /// Where the patch begins [m] (inside it).
-    pub start: f64,
+    pub start: Real,
     /// Where it ends [m] (outside it); `f64::INFINITY`: to the end of the road.
-    pub end: f64,
+    pub end: Real,
     /// Friction coefficient on the patch [1].
-    pub mu: f64,
+    pub mu: Real,
 }
 
 /// Patches of other grip on a road of `outside` grip (`None`: the car's
@@ -83,7 +84,7 @@ pub struct Patch {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Patches<'a> {
     /// `μ` [1] off the patches; `None`: the nominal (car's) `μ`.
-    pub outside: Option<f64>,
+    pub outside: Option<Real>,
     /// The patches, sorted by `start`, not overlapping.
     pub patches: &'a [Patch],
 }
@@ -124,7 +125,7 @@ impl Patches<'_> {
 
 impl GripSource for Patches<'_> {
     #[inline]
-    fn mu(&self, x: f64, nominal: f64) -> f64 {
+    fn mu(&self, x: Real, nominal: Real) -> Real {
         // The last patch starting at or before x, if x is before its end
         // (a NaN x is on no patch).
         let i = self.patches.partition_point(|p| p.start <= x);
@@ -142,9 +143,9 @@ impl GripSource for Patches<'_> {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GripTable<'a> {
     /// Positions [m], non-decreasing, at least one.
-    pub x: &'a [f64],
+    pub x: &'a [Real],
     /// `μ` [1] at each position, as many as `x`.
-    pub mu: &'a [f64],
+    pub mu: &'a [Real],
 }
 
 impl GripTable<'_> {
@@ -185,7 +186,7 @@ impl GripTable<'_> {
 
 impl GripSource for GripTable<'_> {
     #[inline]
-    fn mu(&self, x: f64, _nominal: f64) -> f64 {
+    fn mu(&self, x: Real, _nominal: Real) -> Real {
         let (xs, mus) = (self.x, self.mu);
         let n = xs.len();
         // First point beyond x: 0 before the table (or a NaN x), n after it.
@@ -202,7 +203,7 @@ impl GripSource for GripTable<'_> {
     }
 }
 
-fn check_mu(mu: f64, at: Option<usize>) -> Result<(), GripError> {
+fn check_mu(mu: Real, at: Option<usize>) -> Result<(), GripError> {
     if mu.is_finite() && mu >= 0.0 {
         Ok(())
     } else {
@@ -230,33 +231,33 @@ impl GripError {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum GripProblem {
     /// A `μ` that is negative or not finite.
-    Mu(f64),
+    Mu(Real),
     /// A patch whose start is not finite.
-    NonFiniteStart(f64),
+    NonFiniteStart(Real),
     /// A patch whose end is not after its start `(start, end)`.
-    EmptyPatch(f64, f64),
+    EmptyPatch(Real, Real),
     /// A patch that starts before the previous one ends.
     Overlap {
         /// Its start [m].
-        start: f64,
+        start: Real,
         /// The end of the patch before [m].
-        previous_end: f64,
+        previous_end: Real,
     },
     /// A table without points.
     Empty,
     /// A table with `(x, μ)` of different lengths.
     Lengths(usize, usize),
     /// A table position that is not finite.
-    NonFiniteX(f64),
+    NonFiniteX(Real),
     /// A table position below the one before.
     Unsorted {
         /// The position [m].
-        x: f64,
+        x: Real,
         /// The position before [m].
-        previous: f64,
+        previous: Real,
     },
     /// A third point at the same position.
-    ThirdAtX(f64),
+    ThirdAtX(Real),
 }
 
 impl fmt::Display for GripProblem {
@@ -305,7 +306,7 @@ impl core::error::Error for GripError {}
 mod tests {
     use super::*;
 
-    const NOMINAL: f64 = 1.6;
+    const NOMINAL: Real = 1.6;
 
     #[test]
     fn patches_hold_their_mu_on_start_to_end_and_the_outside_elsewhere() {
@@ -317,7 +318,7 @@ mod tests {
             },
             Patch {
                 start: 30.0,
-                end: f64::INFINITY,
+                end: Real::INFINITY,
                 mu: 0.2,
             },
         ];
@@ -335,7 +336,7 @@ mod tests {
             (29.0, NOMINAL),
             (30.0, 0.2),
             (1e9, 0.2),
-            (f64::NAN, NOMINAL),
+            (Real::NAN, NOMINAL),
         ] {
             assert_eq!(car.mu(x, NOMINAL), mu, "x = {x}");
         }
@@ -370,8 +371,8 @@ mod tests {
                 ),
             ),
             (
-                &[p(f64::NEG_INFINITY, 5.0, 1.0)],
-                GripError::new(Some(0), GripProblem::NonFiniteStart(f64::NEG_INFINITY)),
+                &[p(Real::NEG_INFINITY, 5.0, 1.0)],
+                GripError::new(Some(0), GripProblem::NonFiniteStart(Real::NEG_INFINITY)),
             ),
         ];
         for (patches, want) in cases {
@@ -383,7 +384,7 @@ mod tests {
             assert_eq!(got, Err(want));
         }
         let nan_outside = Patches {
-            outside: Some(f64::NAN),
+            outside: Some(Real::NAN),
             patches: &[],
         };
         assert!(nan_outside.validate().is_err());
@@ -416,7 +417,7 @@ mod tests {
 
     #[test]
     fn bad_tables_name_the_point_and_the_problem() {
-        let check = |x: &[f64], mu: &[f64]| GripTable { x, mu }.validate();
+        let check = |x: &[Real], mu: &[Real]| GripTable { x, mu }.validate();
         assert_eq!(
             check(&[], &[]),
             Err(GripError::new(None, GripProblem::Empty))
@@ -440,11 +441,11 @@ mod tests {
             Err(GripError::new(Some(2), GripProblem::ThirdAtX(1.0)))
         );
         assert_eq!(
-            check(&[0.0, 1.0], &[1.0, f64::INFINITY]),
-            Err(GripError::new(Some(1), GripProblem::Mu(f64::INFINITY)))
+            check(&[0.0, 1.0], &[1.0, Real::INFINITY]),
+            Err(GripError::new(Some(1), GripProblem::Mu(Real::INFINITY)))
         );
         assert!(matches!(
-            check(&[f64::NAN], &[1.0]),
+            check(&[Real::NAN], &[1.0]),
             Err(GripError {
                 index: Some(0),
                 problem: GripProblem::NonFiniteX(x)

@@ -9,6 +9,7 @@
 
 use crate::coords::{NQ, NS, NZ};
 use crate::model::{DynamicsError, Evaluation, Model, RoadUnder};
+use crate::real::Real;
 use crate::state::{Input, State};
 use nalgebra::{SMatrix, SVector};
 
@@ -60,9 +61,9 @@ impl Integrator {
 /// Time derivative of the state: `(q̇, q̈, ṡ)`.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Rate {
-    pub qd: [f64; NQ],
-    pub qdd: [f64; NQ],
-    pub sdot: [f64; NS],
+    pub qd: [Real; NQ],
+    pub qdd: [Real; NQ],
+    pub sdot: [Real; NS],
 }
 
 impl Rate {
@@ -78,7 +79,7 @@ impl Rate {
 
 /// `state + h·rate`.
 #[inline(always)]
-fn advance(state: &State, h: f64, rate: &Rate) -> State {
+fn advance(state: &State, h: Real, rate: &Rate) -> State {
     let mut out = *state;
     for i in 0..NQ {
         out.q[i] += h * rate.qd[i];
@@ -119,7 +120,7 @@ pub(crate) fn advance_by<R: RoadUnder + ?Sized>(
     state: &State,
     input: &Input,
     road: &R,
-    h: f64,
+    h: Real,
     first: Option<Rate>,
 ) -> Result<State, DynamicsError> {
     let k1 = match first {
@@ -157,7 +158,7 @@ pub(crate) fn advance_by<R: RoadUnder + ?Sized>(
     }
 }
 
-fn to_vector(state: &State) -> SVector<f64, NZ> {
+fn to_vector(state: &State) -> SVector<Real, NZ> {
     SVector::from_fn(|i, _| match i {
         i if i < NQ => state.q[i],
         i if i < 2 * NQ => state.qd[i - NQ],
@@ -165,7 +166,7 @@ fn to_vector(state: &State) -> SVector<f64, NZ> {
     })
 }
 
-fn from_vector(z: &SVector<f64, NZ>) -> State {
+fn from_vector(z: &SVector<Real, NZ>) -> State {
     State {
         q: core::array::from_fn(|i| z[i]),
         qd: core::array::from_fn(|i| z[NQ + i]),
@@ -173,7 +174,7 @@ fn from_vector(z: &SVector<f64, NZ>) -> State {
     }
 }
 
-fn rate_vector(r: &Rate) -> SVector<f64, NZ> {
+fn rate_vector(r: &Rate) -> SVector<Real, NZ> {
     SVector::from_fn(|i, _| match i {
         i if i < NQ => r.qd[i],
         i if i < 2 * NQ => r.qdd[i - NQ],
@@ -189,20 +190,20 @@ fn linearly_implicit<R: RoadUnder + ?Sized>(
     state: &State,
     input: &Input,
     road: &R,
-    h: f64,
+    h: Real,
     k1: &Rate,
 ) -> Result<State, DynamicsError> {
     let z = to_vector(state);
     let f0 = rate_vector(k1);
-    let mut jac = SMatrix::<f64, NZ, NZ>::zeros();
+    let mut jac = SMatrix::<Real, NZ, NZ>::zeros();
     for j in 0..NZ {
-        let step = 1e-7 * (1.0 + libm::fabs(z[j]));
+        let step = 1e-7 * (1.0 + crate::real::fabs(z[j]));
         let mut zp = z;
         zp[j] += step;
         let fp = rate_vector(&rate(model, &from_vector(&zp), input, road)?);
         jac.set_column(j, &((fp - f0) / step));
     }
-    let system = SMatrix::<f64, NZ, NZ>::identity() - jac * h;
+    let system = SMatrix::<Real, NZ, NZ>::identity() - jac * h;
     let delta = system
         .lu()
         .solve(&(f0 * h))

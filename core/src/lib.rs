@@ -41,6 +41,7 @@ pub mod model;
 pub mod outputs;
 pub mod params;
 pub mod plant;
+pub mod real;
 pub mod record;
 pub mod road;
 pub mod signals;

@@ -3,6 +3,7 @@
 
 use crate::coords::{Axle, NQ, THETA_F, X_F, Y_F};
 use crate::model::{Energy, Evaluation, Model};
+use crate::real::Real;
 use crate::state::State;
 
 /// Outputs of one step. Per-axle arrays are `[front, rear]`.
@@ -10,29 +11,29 @@ use crate::state::State;
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct Outputs {
     /// Simulated time [s].
-    pub time: f64,
+    pub time: Real,
     /// Steps taken since the start.
     pub step: u64,
     /// Forward speed `ẋ_f` [m/s].
-    pub speed: f64,
+    pub speed: Real,
     /// Frame accelerations `(ẍ_f, ÿ_f)` [m/s²].
-    pub accel: [f64; 2],
+    pub accel: [Real; 2],
     /// Frame pitch acceleration `θ̈_f` [rad/s²].
-    pub pitch_accel: f64,
+    pub pitch_accel: Real,
     /// Frame pitch rate `θ̇_f` [rad/s].
-    pub pitch_rate: f64,
+    pub pitch_rate: Real,
     /// Wheel speed `−θ̇_wk` [rad/s], positive forward.
-    pub wheel_speed: [f64; 2],
+    pub wheel_speed: [Real; 2],
     /// Wheel surface speed `−r0 θ̇_wk` [m/s].
-    pub wheel_surface_speed: [f64; 2],
+    pub wheel_surface_speed: [Real; 2],
     /// Suspension compression angle `psi_k` [rad], positive in bump.
-    pub suspension_angle: [f64; 2],
+    pub suspension_angle: [Real; 2],
     /// Suspension travel at the hub `psi_k l_k` [m].
-    pub suspension_travel: [f64; 2],
+    pub suspension_travel: [Real; 2],
     /// Tire normal force `F_n,k` [N].
-    pub normal_force: [f64; 2],
+    pub normal_force: [Real; 2],
     /// Tire longitudinal force `F_x,k` [N], +x.
-    pub longitudinal_force: [f64; 2],
+    pub longitudinal_force: [Real; 2],
     /// Tire on the friction limit.
     pub sliding: [bool; 2],
     /// Mechanical energy [J].
@@ -113,11 +114,11 @@ impl Outputs {
     }
 
     /// Every channel as a number (flags as 0/1), in `CHANNELS` order.
-    pub fn values(&self, state: &State) -> [f64; N_CHANNELS] {
+    pub fn values(&self, state: &State) -> [Real; N_CHANNELS] {
         let flag = |b: bool| if b { 1.0 } else { 0.0 };
         [
             self.time,
-            self.step as f64,
+            self.step as Real,
             self.speed,
             self.accel[0],
             self.accel[1],
@@ -147,9 +148,9 @@ impl Outputs {
 
     /// Outputs of an evaluated state at `time` after `step` steps.
     #[inline]
-    pub fn new(model: &Model, state: &State, eval: &Evaluation, time: f64, step: u64) -> Outputs {
+    pub fn new(model: &Model, state: &State, eval: &Evaluation, time: Real, step: u64) -> Outputs {
         let r0 = model.params().r0;
-        let qd: &[f64; NQ] = &state.qd;
+        let qd: &[Real; NQ] = &state.qd;
         let (f, r) = (Axle::Front, Axle::Rear);
         let psi = [eval.kin.axle(f).psi, eval.kin.axle(r).psi];
         let [cf, cr] = &eval.contacts;

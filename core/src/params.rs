@@ -4,6 +4,7 @@
 //! by its name (`Params::get`, `Params::set`, `Params::FIELDS`), which is how
 //! parameter files and sweeps address it; vectors are given as `_x`/`_y` pairs.
 
+use crate::real::Real;
 use core::fmt;
 
 /// Why a parameter set was rejected: the field and the rule it broke.
@@ -51,7 +52,7 @@ pub struct FieldInfo {
 }
 
 /// Upper bound on any magnitude: values beyond it are rejected as absurd.
-pub const ABSURD: f64 = 1.0e9;
+pub const ABSURD: Real = 1.0e9;
 
 macro_rules! params {
     ($( $(#[$m:meta])* $field:ident : $ty:tt = $default:expr, $unit:literal, $rule:ident, $doc:literal; )*) => {
@@ -75,77 +76,77 @@ macro_rules! params {
                 $( params!(@info $field $ty $unit $rule $doc), )*
             ];
 
-            fn slot(&mut self, name: &str) -> Option<&mut f64> {
+            fn slot(&mut self, name: &str) -> Option<&mut Real> {
                 $( params!(@slot self name $field $ty); )*
                 None
             }
         }
     };
-    (@ty f64) => { f64 };
-    (@info $field:ident f64 $unit:literal $rule:ident $doc:literal) => {
+    (@ty Real) => { Real };
+    (@info $field:ident Real $unit:literal $rule:ident $doc:literal) => {
         FieldInfo { name: stringify!($field), unit: $unit, doc: $doc, rule: Rule::$rule }
     };
-    (@slot $s:ident $name:ident $field:ident f64) => {
+    (@slot $s:ident $name:ident $field:ident Real) => {
         if $name == stringify!($field) { return Some(&mut $s.$field); }
     };
 }
 
 params! {
-    g: f64 = 9.81, "m/s^2", NonNegative, "Gravity";
-    m_f: f64 = 118.0, "kg", Positive, "Frame (with driver) mass";
-    j_f: f64 = 65.0, "kg*m^2", Positive, "Frame pitch inertia about its centre of mass";
-    h_f_x: f64 = 0.40, "m", Finite, "Front hinge in frame coordinates, x";
-    h_f_y: f64 = -0.03, "m", Finite, "Front hinge in frame coordinates, y";
-    h_r_x: f64 = -0.45, "m", Finite, "Rear hinge in frame coordinates, x";
-    h_r_y: f64 = -0.03, "m", Finite, "Rear hinge in frame coordinates, y";
-    l_f: f64 = 0.33, "m", Positive, "Front link length";
-    l_r: f64 = 0.35, "m", Positive, "Rear link length";
-    m_l: f64 = 2.0, "kg", Positive, "Link mass (each)";
-    j_l: f64 = 0.02, "kg*m^2", Positive, "Link inertia (each)";
-    m_w: f64 = 6.0, "kg", Positive, "Wheel mass: rim, hub, upright share (each)";
-    j_w: f64 = 0.08, "kg*m^2", Positive, "Wheel inertia (each)";
-    m_t: f64 = 4.0, "kg", Positive, "Tire belt mass (each)";
-    j_t: f64 = 0.15, "kg*m^2", Positive, "Tire belt inertia (each)";
-    r0: f64 = 0.22, "m", Positive, "Unloaded tire radius, also the rolling radius";
-    k_c: f64 = 1.2e5, "N/m", Positive, "Contact stiffness";
-    c_c: f64 = 150.0, "N*s/m", NonNegative, "Contact damping";
-    k_r: f64 = 1.0e6, "N/m", Positive, "Radial sidewall stiffness";
-    c_r: f64 = 200.0, "N*s/m", NonNegative, "Radial sidewall damping";
-    k_tq: f64 = 2.0e4, "N*m/rad", Positive, "Torsional sidewall stiffness";
-    c_tq: f64 = 10.0, "N*m*s/rad", NonNegative, "Torsional sidewall damping";
-    k_x: f64 = 2.0e5, "N/m", Positive, "Longitudinal tread stiffness";
-    c_x: f64 = 600.0, "N*s/m", Positive, "Longitudinal tread damping (sets tread relaxation, must be > 0)";
-    mu: f64 = 1.6, "1", NonNegative, "Tire-road friction coefficient";
-    k_s_f: f64 = 1450.0, "N*m/rad", Positive, "Front suspension stiffness about the hinge";
-    k_s_r: f64 = 1470.0, "N*m/rad", Positive, "Rear suspension stiffness about the hinge";
-    c_s_f: f64 = 70.0, "N*m*s/rad", NonNegative, "Front suspension damping";
-    c_s_r: f64 = 70.0, "N*m*s/rad", NonNegative, "Rear suspension damping";
-    psi_pre_f: f64 = 0.140, "rad", SmallAngle, "Front spring preload angle";
-    psi_pre_r: f64 = 0.134, "rad", SmallAngle, "Rear spring preload angle";
-    psi_bump: f64 = 0.12, "rad", Positive, "Bump/rebound stop angle";
-    k_bump: f64 = 3.0e4, "N*m/rad", NonNegative, "Bump/rebound stop stiffness";
-    c_b: f64 = 2.0e-5, "N*m*s^3", NonNegative, "Wheel bearing friction (tau = c_b * omega^3)";
-    c_d: f64 = 0.63, "N*s^2/m^2", NonNegative, "Aerodynamic drag of the car";
-    w_f_x: f64 = 0.85, "m", Finite, "Front wing position in frame coordinates, x";
-    w_f_y: f64 = -0.17, "m", Finite, "Front wing position in frame coordinates, y";
-    c_l_f: f64 = 0.8, "N*s^2/m^2", NonNegative, "Front wing downforce coefficient";
-    c_d_f: f64 = 0.10, "N*s^2/m^2", NonNegative, "Front wing drag coefficient";
-    w_r_x: f64 = -0.80, "m", Finite, "Rear wing position in frame coordinates, x";
-    w_r_y: f64 = 0.75, "m", Finite, "Rear wing position in frame coordinates, y";
-    c_l_r: f64 = 1.2, "N*s^2/m^2", NonNegative, "Rear wing downforce coefficient";
-    c_d_r: f64 = 0.25, "N*s^2/m^2", NonNegative, "Rear wing drag coefficient";
+    g: Real = 9.81, "m/s^2", NonNegative, "Gravity";
+    m_f: Real = 118.0, "kg", Positive, "Frame (with driver) mass";
+    j_f: Real = 65.0, "kg*m^2", Positive, "Frame pitch inertia about its centre of mass";
+    h_f_x: Real = 0.40, "m", Finite, "Front hinge in frame coordinates, x";
+    h_f_y: Real = -0.03, "m", Finite, "Front hinge in frame coordinates, y";
+    h_r_x: Real = -0.45, "m", Finite, "Rear hinge in frame coordinates, x";
+    h_r_y: Real = -0.03, "m", Finite, "Rear hinge in frame coordinates, y";
+    l_f: Real = 0.33, "m", Positive, "Front link length";
+    l_r: Real = 0.35, "m", Positive, "Rear link length";
+    m_l: Real = 2.0, "kg", Positive, "Link mass (each)";
+    j_l: Real = 0.02, "kg*m^2", Positive, "Link inertia (each)";
+    m_w: Real = 6.0, "kg", Positive, "Wheel mass: rim, hub, upright share (each)";
+    j_w: Real = 0.08, "kg*m^2", Positive, "Wheel inertia (each)";
+    m_t: Real = 4.0, "kg", Positive, "Tire belt mass (each)";
+    j_t: Real = 0.15, "kg*m^2", Positive, "Tire belt inertia (each)";
+    r0: Real = 0.22, "m", Positive, "Unloaded tire radius, also the rolling radius";
+    k_c: Real = 1.2e5, "N/m", Positive, "Contact stiffness";
+    c_c: Real = 150.0, "N*s/m", NonNegative, "Contact damping";
+    k_r: Real = 1.0e6, "N/m", Positive, "Radial sidewall stiffness";
+    c_r: Real = 200.0, "N*s/m", NonNegative, "Radial sidewall damping";
+    k_tq: Real = 2.0e4, "N*m/rad", Positive, "Torsional sidewall stiffness";
+    c_tq: Real = 10.0, "N*m*s/rad", NonNegative, "Torsional sidewall damping";
+    k_x: Real = 2.0e5, "N/m", Positive, "Longitudinal tread stiffness";
+    c_x: Real = 600.0, "N*s/m", Positive, "Longitudinal tread damping (sets tread relaxation, must be > 0)";
+    mu: Real = 1.6, "1", NonNegative, "Tire-road friction coefficient";
+    k_s_f: Real = 1450.0, "N*m/rad", Positive, "Front suspension stiffness about the hinge";
+    k_s_r: Real = 1470.0, "N*m/rad", Positive, "Rear suspension stiffness about the hinge";
+    c_s_f: Real = 70.0, "N*m*s/rad", NonNegative, "Front suspension damping";
+    c_s_r: Real = 70.0, "N*m*s/rad", NonNegative, "Rear suspension damping";
+    psi_pre_f: Real = 0.140, "rad", SmallAngle, "Front spring preload angle";
+    psi_pre_r: Real = 0.134, "rad", SmallAngle, "Rear spring preload angle";
+    psi_bump: Real = 0.12, "rad", Positive, "Bump/rebound stop angle";
+    k_bump: Real = 3.0e4, "N*m/rad", NonNegative, "Bump/rebound stop stiffness";
+    c_b: Real = 2.0e-5, "N*m*s^3", NonNegative, "Wheel bearing friction (tau = c_b * omega^3)";
+    c_d: Real = 0.63, "N*s^2/m^2", NonNegative, "Aerodynamic drag of the car";
+    w_f_x: Real = 0.85, "m", Finite, "Front wing position in frame coordinates, x";
+    w_f_y: Real = -0.17, "m", Finite, "Front wing position in frame coordinates, y";
+    c_l_f: Real = 0.8, "N*s^2/m^2", NonNegative, "Front wing downforce coefficient";
+    c_d_f: Real = 0.10, "N*s^2/m^2", NonNegative, "Front wing drag coefficient";
+    w_r_x: Real = -0.80, "m", Finite, "Rear wing position in frame coordinates, x";
+    w_r_y: Real = 0.75, "m", Finite, "Rear wing position in frame coordinates, y";
+    c_l_r: Real = 1.2, "N*s^2/m^2", NonNegative, "Rear wing downforce coefficient";
+    c_d_r: Real = 0.25, "N*s^2/m^2", NonNegative, "Rear wing drag coefficient";
 }
 
 impl Params {
     /// The value of the scalar called `name` (see `FIELDS`), or `None`.
-    pub fn get(&self, name: &str) -> Option<f64> {
+    pub fn get(&self, name: &str) -> Option<Real> {
         let mut copy = *self;
         copy.slot(name).map(|v| *v)
     }
 
     /// Set the scalar called `name`. The new set is *not* validated here:
     /// call `validate()` (or build a `Model`) once all changes are made.
-    pub fn set(&mut self, name: &str, value: f64) -> Result<(), ParamError> {
+    pub fn set(&mut self, name: &str, value: Real) -> Result<(), ParamError> {
         match self.slot(name) {
             Some(slot) => {
                 *slot = value;
@@ -162,7 +163,7 @@ impl Params {
     /// several fields. The first violation is returned.
     pub fn validate(&self) -> Result<(), ParamError> {
         for info in Self::FIELDS {
-            let value = self.get(info.name).unwrap_or(f64::NAN);
+            let value = self.get(info.name).unwrap_or(Real::NAN);
             let fail = |reason| {
                 Err(ParamError {
                     field: info.name,
@@ -178,13 +179,13 @@ impl Params {
             match info.rule {
                 Rule::Positive if value <= 0.0 => return fail("must be > 0"),
                 Rule::NonNegative if value < 0.0 => return fail("must be >= 0"),
-                Rule::SmallAngle if value.abs() >= core::f64::consts::FRAC_PI_2 => {
+                Rule::SmallAngle if value.abs() >= crate::real::consts::FRAC_PI_2 => {
                     return fail("must be an angle with |value| < pi/2 rad")
                 }
                 _ => {}
             }
         }
-        if self.psi_bump >= core::f64::consts::FRAC_PI_2 {
+        if self.psi_bump >= crate::real::consts::FRAC_PI_2 {
             return Err(ParamError {
                 field: "psi_bump",
                 reason: "must be < pi/2 rad",
@@ -214,10 +215,10 @@ mod tests {
 
     #[test]
     fn bad_values_name_the_field() {
-        let cases: [(&str, f64, &str); 5] = [
+        let cases: [(&str, Real, &str); 5] = [
             ("m_f", -1.0, "must be > 0"),
             ("c_s_r", -0.1, "must be >= 0"),
-            ("k_r", f64::NAN, "must be finite"),
+            ("k_r", Real::NAN, "must be finite"),
             ("c_x", 0.0, "must be > 0"),
             ("psi_pre_f", 2.0, "must be an angle with |value| < pi/2 rad"),
         ];

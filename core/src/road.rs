@@ -22,6 +22,8 @@
 //! `sample`. Both tires run over the same profile, so the wheelbase delay
 //! comes out by itself.
 
+use crate::real::Real;
+
 /// A road profile `eta(x)` along the track.
 ///
 /// `sample` must be cheap and pure (it is called 8 times per RK4 step, twice
@@ -31,23 +33,23 @@
 pub trait RoadSource {
     /// Road height `eta` [m] (up, ground at 0) and slope `dη/dx` [m/m] at the
     /// horizontal position `x` [m].
-    fn sample(&self, x: f64) -> (f64, f64);
+    fn sample(&self, x: Real) -> (Real, Real);
 }
 
 impl<R: RoadSource + ?Sized> RoadSource for &R {
     #[inline]
-    fn sample(&self, x: f64) -> (f64, f64) {
+    fn sample(&self, x: Real) -> (Real, Real) {
         (**self).sample(x)
     }
 }
 
 /// A flat road at the given height [m].
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Flat(pub f64);
+pub struct Flat(pub Real);
 
 impl RoadSource for Flat {
     #[inline]
-    fn sample(&self, _x: f64) -> (f64, f64) {
+    fn sample(&self, _x: Real) -> (Real, Real) {
         (self.0, 0.0)
     }
 }
@@ -57,21 +59,21 @@ impl RoadSource for Flat {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CosineBump {
     /// Where the bump starts [m].
-    pub start: f64,
+    pub start: Real,
     /// Its length along x [m].
-    pub length: f64,
+    pub length: Real,
     /// Its height `h` [m].
-    pub height: f64,
+    pub height: Real,
 }
 
 impl RoadSource for CosineBump {
-    fn sample(&self, x: f64) -> (f64, f64) {
+    fn sample(&self, x: Real) -> (Real, Real) {
         let u = (x - self.start) / self.length;
         if !(0.0..=1.0).contains(&u) {
             return (0.0, 0.0);
         }
-        let w = 2.0 * core::f64::consts::PI;
-        let (s, c) = libm::sincos(w * u);
+        let w = 2.0 * crate::real::consts::PI;
+        let (s, c) = crate::real::sincos(w * u);
         (
             0.5 * self.height * (1.0 - c),
             0.5 * self.height * w * s / self.length,
@@ -83,15 +85,15 @@ impl RoadSource for CosineBump {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Sinusoid {
     /// Amplitude `a` [m].
-    pub amplitude: f64,
+    pub amplitude: Real,
     /// Wavelength [m].
-    pub wavelength: f64,
+    pub wavelength: Real,
 }
 
 impl RoadSource for Sinusoid {
-    fn sample(&self, x: f64) -> (f64, f64) {
-        let k = 2.0 * core::f64::consts::PI / self.wavelength;
-        let (s, c) = libm::sincos(k * x);
+    fn sample(&self, x: Real) -> (Real, Real) {
+        let k = 2.0 * crate::real::consts::PI / self.wavelength;
+        let (s, c) = crate::real::sincos(k * x);
         (self.amplitude * s, self.amplitude * k * c)
     }
 }

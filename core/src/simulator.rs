@@ -18,6 +18,7 @@ use crate::grip::{GripSource, Nominal};
 use crate::integrator::{advance_by, Integrator, Rate};
 use crate::model::{ContactLaw, DynamicsError, Evaluation, Gripped, Model, RoadUnder, Sampled};
 use crate::outputs::Outputs;
+use crate::real::Real;
 use crate::road::RoadSource;
 use crate::state::{Input, InputError, InputLimits, State};
 use core::cell::OnceCell;
@@ -28,7 +29,7 @@ use core::fmt;
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct StepConfig {
     /// Step [s]: each `step()` advances time by this much. Default 1 ms.
-    pub dt: f64,
+    pub dt: Real,
     /// Integrator substeps per step (≥ 1); the input is held across them.
     pub substeps: u32,
     /// Method for the nonlinear model (the linear model is exact per step).
@@ -42,10 +43,10 @@ pub struct StepConfig {
 /// Smallest step and substep [s]: a smaller one only adds rounding (the
 /// stiffest mode of the defaults has a period of ≈ 9 ms) and makes a
 /// second of simulated time cost more than ten million steps.
-pub const MIN_DT: f64 = 1e-7;
+pub const MIN_DT: Real = 1e-7;
 /// Largest step [s] (the linear plant is exact at any step; the explicit
 /// integrators are bounded further by `StepConfig::validate_for`).
-pub const MAX_DT: f64 = 1.0;
+pub const MAX_DT: Real = 1.0;
 /// Most substeps per step.
 pub const MAX_SUBSTEPS: u32 = 10_000;
 /// Most steps of one run (`StepConfig::steps_for`): 1e9 steps are 11.6
@@ -124,12 +125,12 @@ impl StepConfig {
     /// Steps of a run of `duration` [s]: `round(duration / dt)`, refused
     /// beyond `MAX_RUN_STEPS` (a tiny `dt` would otherwise mean a run that
     /// never ends) or for a negative or non-finite duration.
-    pub fn steps_for(&self, duration: f64) -> Result<u64, StepError> {
+    pub fn steps_for(&self, duration: Real) -> Result<u64, StepError> {
         if !(duration.is_finite() && duration >= 0.0) {
             return Err(StepError::Config("the duration must be finite and >= 0"));
         }
-        let steps = libm::round(duration / self.dt);
-        if steps > MAX_RUN_STEPS as f64 {
+        let steps = crate::real::round(duration / self.dt);
+        if steps > MAX_RUN_STEPS as Real {
             return Err(StepError::TooManySteps {
                 steps,
                 max: MAX_RUN_STEPS,
@@ -139,8 +140,8 @@ impl StepConfig {
     }
 
     /// Integrator step `dt / substeps` [s].
-    pub fn substep(&self) -> f64 {
-        self.dt / self.substeps as f64
+    pub fn substep(&self) -> Real {
+        self.dt / self.substeps as Real
     }
 }
 
@@ -166,7 +167,7 @@ pub enum StepError {
     /// A run would take more than `max` steps (`StepConfig::steps_for`).
     TooManySteps {
         /// Steps it would take.
-        steps: f64,
+        steps: Real,
         /// The limit, `MAX_RUN_STEPS`.
         max: u64,
     },
@@ -212,7 +213,7 @@ pub trait Plant {
     /// Outputs at the current state (with the input of the last step).
     fn outputs(&self) -> &Outputs;
     /// Simulated time [s].
-    fn time(&self) -> f64 {
+    fn time(&self) -> Real {
         self.outputs().time
     }
     /// Step settings.
@@ -230,12 +231,12 @@ pub struct Simulator {
     model: Model,
     config: StepConfig,
     state: State,
-    start_time: f64,
+    start_time: Real,
     steps: u64,
     /// Input of the last step.
     last_input: Input,
     /// Friction coefficient `μ` [1] under each tire in `evals[current]`.
-    grip: [f64; 2],
+    grip: [Real; 2],
     /// Evaluation at `state` with `last_input` (`evals[current]`), and a
     /// scratch for the next one: double-buffered, so a step copies neither.
     evals: [Evaluation; 2],
@@ -243,9 +244,9 @@ pub struct Simulator {
     /// Outputs at `state`, assembled on first request.
     outputs: OnceCell<Outputs>,
     /// `config.bounds` per entry of `(q, q̇, s)`.
-    limits: [f64; NZ],
+    limits: [Real; NZ],
     /// Stiffest mode [rad/s], for the stability hint of a refused step.
-    omega_max: f64,
+    omega_max: Real,
     events: Events,
 }
 
@@ -306,7 +307,7 @@ impl Simulator {
     }
 
     /// Replace the state (and restart the clock at `time`), e.g. after a reset.
-    pub fn reset(&mut self, state: State, input: Input, time: f64) -> Result<(), StepError> {
+    pub fn reset(&mut self, state: State, input: Input, time: Real) -> Result<(), StepError> {
         let fresh = Simulator::new(self.model, self.config, state, input)?;
         if !time.is_finite() {
             return Err(StepError::Config("time must be finite"));
@@ -334,7 +335,7 @@ impl Simulator {
     /// The friction coefficient `μ` [1] under each tire `[front, rear]` at
     /// the current state, as the grip of the last step gave it (the car's
     /// `Params::mu` after `new`, `reset` and every step without a grip).
-    pub fn grip(&self) -> [f64; 2] {
+    pub fn grip(&self) -> [Real; 2] {
         self.grip
     }
 
@@ -344,7 +345,7 @@ impl Simulator {
     }
 
     /// The stiffest mode `ω_max` [rad/s] of the model (`bounds::stiffest_mode`).
-    pub fn stiffest_mode(&self) -> f64 {
+    pub fn stiffest_mode(&self) -> Real {
         self.omega_max
     }
 
@@ -378,7 +379,7 @@ impl Simulator {
     /// the outputs are all of that instant. On `Err` nothing changes.
     pub fn step_on_road<R: RoadSource + ?Sized>(
         &mut self,
-        torque: [f64; 2],
+        torque: [Real; 2],
         road: &R,
     ) -> Result<(), StepError> {
         self.step_on_road_with_grip(torque, road, &Nominal)
@@ -389,7 +390,7 @@ impl Simulator {
     /// integrator stage (the `grip` module) instead of `Params::mu`.
     pub fn step_on_road_with_grip<R: RoadSource + ?Sized, G: GripSource + ?Sized>(
         &mut self,
-        torque: [f64; 2],
+        torque: [Real; 2],
         road: &R,
         grip: &G,
     ) -> Result<(), StepError> {
@@ -494,7 +495,7 @@ impl Simulator {
 
 /// The friction coefficient `μ` [1] that `road` gives each tire of `eval`.
 #[inline(always)]
-fn grip_under<R: RoadUnder + ?Sized>(model: &Model, eval: &Evaluation, road: &R) -> [f64; 2] {
+fn grip_under<R: RoadUnder + ?Sized>(model: &Model, eval: &Evaluation, road: &R) -> [Real; 2] {
     let nominal = model.params().mu;
     let (x, _) = eval.kin.hub_x();
     [road.mu(x[0], nominal), road.mu(x[1], nominal)]
@@ -503,9 +504,9 @@ fn grip_under<R: RoadUnder + ?Sized>(model: &Model, eval: &Evaluation, road: &R)
 /// The input with `torque` and the road under the tires whose contacts are
 /// at `x` [m] moving at `x_dot` [m/s] (`[front, rear]`).
 fn road_input<R: RoadSource + ?Sized>(
-    torque: [f64; 2],
+    torque: [Real; 2],
     road: &R,
-    (x, x_dot): &([f64; 2], [f64; 2]),
+    (x, x_dot): &([Real; 2], [Real; 2]),
 ) -> Input {
     let mut input = Input {
         torque,
@@ -545,8 +546,8 @@ impl Plant for Simulator {
         })
     }
 
-    fn time(&self) -> f64 {
-        self.start_time + self.steps as f64 * self.config.dt
+    fn time(&self) -> Real {
+        self.start_time + self.steps as Real * self.config.dt
     }
 
     fn config(&self) -> &StepConfig {

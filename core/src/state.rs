@@ -1,6 +1,7 @@
 //! The state `z = (q, q̇, s)` and the input `u` of docs/model.md.
 
 use crate::coords::{Axle, NQ, NS, NU};
+use crate::real::Real;
 use core::fmt;
 
 /// Full state of the car: 24 numbers. Plain arrays so that it copies into
@@ -9,17 +10,17 @@ use core::fmt;
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct State {
     /// Generalized coordinates in docs/model.md order [rad or m].
-    pub q: [f64; NQ],
+    pub q: [Real; NQ],
     /// Generalized velocities [rad/s or m/s].
-    pub qd: [f64; NQ],
+    pub qd: [Real; NQ],
     /// Tire contact anchors `(s_F, s_R)` [m].
-    pub s: [f64; NS],
+    pub s: [Real; NS],
 }
 
 impl State {
     /// A state at rest at `q` with the anchors placed so that the tread is
     /// undeflected (`e = 0`), as at the start of a run.
-    pub fn at_rest(model: &crate::Model, q: [f64; NQ]) -> State {
+    pub fn at_rest(model: &crate::Model, q: [Real; NQ]) -> State {
         let mut state = State {
             q,
             qd: [0.0; NQ],
@@ -47,7 +48,7 @@ impl State {
 /// integer test of the exponent bits, which vectorizes), for the hot paths'
 /// "is everything finite" check before looking for the culprit.
 #[inline(always)]
-pub(crate) fn all_finite(values: &[f64]) -> bool {
+pub(crate) fn all_finite(values: &[Real]) -> bool {
     const EXPONENT: u64 = 0x7ff0_0000_0000_0000;
     let mut special = false;
     for v in values {
@@ -61,16 +62,16 @@ pub(crate) fn all_finite(values: &[f64]) -> bool {
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct Input {
     /// Drive torque `(T_F, T_R)` [N·m]; positive drives forward, negative brakes.
-    pub torque: [f64; 2],
+    pub torque: [Real; 2],
     /// Road height under each tire `(eta_F, eta_R)` [m].
-    pub road_height: [f64; 2],
+    pub road_height: [Real; 2],
     /// Rate of the road height under each tire `(η̇_F, η̇_R)` [m/s].
-    pub road_rate: [f64; 2],
+    pub road_rate: [Real; 2],
 }
 
 impl Input {
     /// Rear-wheel drive with torque `t_r` [N·m] on a flat road.
-    pub const fn rear_torque(t_r: f64) -> Input {
+    pub const fn rear_torque(t_r: Real) -> Input {
         Input {
             torque: [0.0, t_r],
             road_height: [0.0; 2],
@@ -79,7 +80,7 @@ impl Input {
     }
 
     /// As the vector `u = (T_F, T_R, eta_F, eta_R, η̇_F, η̇_R)`.
-    pub const fn to_array(&self) -> [f64; NU] {
+    pub const fn to_array(&self) -> [Real; NU] {
         [
             self.torque[0],
             self.torque[1],
@@ -91,7 +92,7 @@ impl Input {
     }
 
     /// From the vector `u = (T_F, T_R, eta_F, eta_R, η̇_F, η̇_R)`.
-    pub const fn from_array(u: [f64; NU]) -> Input {
+    pub const fn from_array(u: [Real; NU]) -> Input {
         Input {
             torque: [u[0], u[1]],
             road_height: [u[2], u[3]],
@@ -100,7 +101,7 @@ impl Input {
     }
 
     /// Torque on one axle [N·m].
-    pub const fn torque_on(&self, axle: Axle) -> f64 {
+    pub const fn torque_on(&self, axle: Axle) -> Real {
         self.torque[axle.index()]
     }
 
@@ -134,11 +135,11 @@ impl Input {
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct InputLimits {
     /// |T_k| limit [N·m]. Default 5000 (a formula-student motor gives ≲ 1000 at the wheel).
-    pub max_torque: f64,
+    pub max_torque: Real,
     /// |eta_k| limit [m]. Default 1.
-    pub max_road_height: f64,
+    pub max_road_height: Real,
     /// |η̇_k| limit [m/s]. Default 50.
-    pub max_road_rate: f64,
+    pub max_road_rate: Real,
 }
 
 impl Default for InputLimits {
@@ -170,7 +171,7 @@ pub enum InputErrorKind {
     /// Larger in magnitude than the limit.
     OutOfRange {
         /// The limit it broke, in the input's unit.
-        limit: f64,
+        limit: Real,
     },
 }
 

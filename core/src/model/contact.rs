@@ -3,6 +3,7 @@
 
 use super::kinematics::AxleKinematics;
 use crate::params::Params;
+use crate::real::Real;
 
 /// How the contact law is applied.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -35,19 +36,19 @@ pub enum ContactRegime {
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct Contact {
     /// Penetration `p = r0 − (y_t − eta)` [m].
-    pub penetration: f64,
+    pub penetration: Real,
     /// Penetration rate `ṗ` [m/s].
-    pub penetration_rate: f64,
+    pub penetration_rate: Real,
     /// Normal force on the tire, up [N].
-    pub normal_force: f64,
+    pub normal_force: Real,
     /// Tread deflection `e = x_t + r0 theta_t − s` [m].
-    pub tread_deflection: f64,
+    pub tread_deflection: Real,
     /// Contact-point material velocity `v_c = ẋ_t + r0 θ̇_t` [m/s] (0 when rolling).
-    pub slip_velocity: f64,
+    pub slip_velocity: Real,
     /// Longitudinal force on the tire at the contact point, +x [N].
-    pub longitudinal_force: f64,
+    pub longitudinal_force: Real,
     /// Anchor rate `ṡ` [m/s].
-    pub anchor_rate: f64,
+    pub anchor_rate: Real,
     /// Airborne, sticking or sliding.
     pub regime: ContactRegime,
 }
@@ -62,14 +63,14 @@ impl Contact {
         p: &Params,
         law: ContactLaw,
         kin: &AxleKinematics,
-        y_t: f64,
-        y_t_dot: f64,
-        theta_t: f64,
-        theta_t_dot: f64,
-        s: f64,
-        eta: f64,
-        eta_dot: f64,
-        mu: f64,
+        y_t: Real,
+        y_t_dot: Real,
+        theta_t: Real,
+        theta_t_dot: Real,
+        s: Real,
+        eta: Real,
+        eta_dot: Real,
+        mu: Real,
     ) -> Contact {
         let penetration = p.r0 - (y_t - eta);
         let penetration_rate = -(y_t_dot - eta_dot);

@@ -13,6 +13,7 @@ use super::kinematics::{dot, Kinematics};
 use super::Model;
 use crate::coords::{Axle, BETA_F, BETA_R, NQ, NS, THETA_F, THETA_WF, X_F, Y_F};
 use crate::grip::{GripSource, Nominal};
+use crate::real::Real;
 use crate::road::RoadSource;
 use crate::state::{Input, State};
 use core::fmt;
@@ -32,15 +33,15 @@ pub(crate) const fn dense_link(axle: Axle) -> usize {
 #[derive(Clone, Copy, Debug, Default)]
 pub struct MassMatrix {
     /// Block on `(theta_f, x_f, y_f, beta_R, beta_F)`.
-    pub dense: SMatrix<f64, 5, 5>,
+    pub dense: SMatrix<Real, 5, 5>,
     /// Diagonal on coordinates 3..9 (`theta_wF` … `y_tR`).
-    pub diagonal: [f64; 6],
+    pub diagonal: [Real; 6],
 }
 
 impl MassMatrix {
     pub(crate) fn new(model: &Model, kin: &Kinematics) -> MassMatrix {
         let p = model.params();
-        let mut m = SMatrix::<f64, 5, 5>::zeros();
+        let mut m = SMatrix::<Real, 5, 5>::zeros();
         m[(0, 0)] = p.j_f;
         m[(1, 1)] = p.m_f;
         m[(2, 2)] = p.m_f;
@@ -73,8 +74,8 @@ impl MassMatrix {
     }
 
     /// The full 11×11 matrix.
-    pub fn full(&self) -> SMatrix<f64, NQ, NQ> {
-        let mut m = SMatrix::<f64, NQ, NQ>::zeros();
+    pub fn full(&self) -> SMatrix<Real, NQ, NQ> {
+        let mut m = SMatrix::<Real, NQ, NQ>::zeros();
         for (i, &gi) in DENSE.iter().enumerate() {
             for (j, &gj) in DENSE.iter().enumerate() {
                 m[(gi, gj)] = self.dense[(i, j)];
@@ -92,7 +93,7 @@ impl MassMatrix {
     /// block `[[A, B], [Bᵀ, D]]` has a diagonal `D`: eliminate the links
     /// (Schur complement `A − B D⁻¹ Bᵀ`, 3×3 Cholesky), then back-substitute.
     #[inline]
-    pub fn solve(&self, rhs: &[f64; NQ]) -> Option<[f64; NQ]> {
+    pub fn solve(&self, rhs: &[Real; NQ]) -> Option<[Real; NQ]> {
         let m = &self.dense;
         let d = [m[(3, 3)], m[(4, 4)]];
         if !(d[0] > 0.0 && d[1] > 0.0) {
@@ -124,8 +125,8 @@ impl MassMatrix {
     }
 
     /// `M v`.
-    pub fn mul(&self, v: &[f64; NQ]) -> [f64; NQ] {
-        let block = SVector::<f64, 5>::from_fn(|i, _| v[DENSE[i]]);
+    pub fn mul(&self, v: &[Real; NQ]) -> [Real; NQ] {
+        let block = SVector::<Real, 5>::from_fn(|i, _| v[DENSE[i]]);
         let mb = self.dense * block;
         let mut out = [0.0; NQ];
         for (i, &gi) in DENSE.iter().enumerate() {
@@ -174,11 +175,11 @@ pub struct Evaluation {
     /// Mass matrix.
     pub mass: MassMatrix,
     /// `Q − b`: every applied generalized force minus the velocity terms.
-    pub net_force: [f64; NQ],
+    pub net_force: [Real; NQ],
     /// Accelerations `q̈`.
-    pub qdd: [f64; NQ],
+    pub qdd: [Real; NQ],
     /// Anchor rates `ṡ` [m/s].
-    pub sdot: [f64; NS],
+    pub sdot: [Real; NS],
 }
 
 impl Model {
@@ -232,7 +233,7 @@ impl Model {
         state: &State,
         input: &Input,
         law: ContactLaw,
-    ) -> [f64; NQ] {
+    ) -> [Real; NQ] {
         let kin = Kinematics::new(self, &state.q, &state.qd);
         let contacts = self.contacts(&kin, state, input, law);
         let cx = Context {
@@ -249,7 +250,7 @@ impl Model {
     }
 
     /// The mass matrix at `q`.
-    pub fn mass_matrix(&self, q: &[f64; NQ]) -> MassMatrix {
+    pub fn mass_matrix(&self, q: &[Real; NQ]) -> MassMatrix {
         MassMatrix::new(self, &Kinematics::new(self, q, &[0.0; NQ]))
     }
 
@@ -321,7 +322,7 @@ impl Model {
         state: &State,
         input: &Input,
         road: &R,
-    ) -> Result<([f64; NQ], [f64; NS]), DynamicsError> {
+    ) -> Result<([Real; NQ], [Real; NS]), DynamicsError> {
         let mut rates = Rates::default();
         let law = ContactLaw::Unilateral;
         self.forward(Path::Fused, state, input, road, law, &mut rates)?;
@@ -380,7 +381,7 @@ impl Model {
         input: &Input,
         kin: &Kinematics,
         contacts: &[Contact; 2],
-    ) -> [f64; NQ] {
+    ) -> [Real; NQ] {
         let cx = Context {
             model: self,
             q: &state.q,
@@ -401,9 +402,9 @@ impl Model {
 /// friction coefficient `μ` [1] there (see the `grip` module); by default
 /// the car's, `nominal`.
 pub(crate) trait RoadUnder {
-    fn under(&self, axle: Axle, x: f64, x_dot: f64) -> (f64, f64);
+    fn under(&self, axle: Axle, x: Real, x_dot: Real) -> (Real, Real);
     #[inline(always)]
-    fn mu(&self, _x: f64, nominal: f64) -> f64 {
+    fn mu(&self, _x: Real, nominal: Real) -> Real {
         nominal
     }
 }
@@ -416,11 +417,11 @@ pub(crate) struct Gripped<'a, R: ?Sized, G: ?Sized> {
 
 impl<R: RoadUnder + ?Sized, G: GripSource + ?Sized> RoadUnder for Gripped<'_, R, G> {
     #[inline(always)]
-    fn under(&self, axle: Axle, x: f64, x_dot: f64) -> (f64, f64) {
+    fn under(&self, axle: Axle, x: Real, x_dot: Real) -> (Real, Real) {
         self.road.under(axle, x, x_dot)
     }
     #[inline(always)]
-    fn mu(&self, x: f64, nominal: f64) -> f64 {
+    fn mu(&self, x: Real, nominal: Real) -> Real {
         self.grip.mu(x, nominal)
     }
 }
@@ -428,7 +429,7 @@ impl<R: RoadUnder + ?Sized, G: GripSource + ?Sized> RoadUnder for Gripped<'_, R,
 /// Client-given road: the input's values, held whatever the state.
 impl RoadUnder for Input {
     #[inline(always)]
-    fn under(&self, axle: Axle, _x: f64, _x_dot: f64) -> (f64, f64) {
+    fn under(&self, axle: Axle, _x: Real, _x_dot: Real) -> (Real, Real) {
         let k = axle.index();
         (self.road_height[k], self.road_rate[k])
     }
@@ -439,7 +440,7 @@ pub(crate) struct Sampled<'a, R: ?Sized>(pub &'a R);
 
 impl<R: RoadSource + ?Sized> RoadUnder for Sampled<'_, R> {
     #[inline(always)]
-    fn under(&self, _axle: Axle, x: f64, x_dot: f64) -> (f64, f64) {
+    fn under(&self, _axle: Axle, x: Real, x_dot: Real) -> (Real, Real) {
         let (height, slope) = self.0.sample(x);
         (height, slope * x_dot)
     }
@@ -465,10 +466,10 @@ pub(crate) trait Sink {
         kin: &Kinematics,
         contacts: &[Contact; 2],
         mass: &MassMatrix,
-        net_force: &[f64; NQ],
+        net_force: &[Real; NQ],
     );
     /// `q̈` and `ṡ` (before the finiteness check).
-    fn rates(&mut self, qdd: &[f64; NQ], sdot: &[f64; NS]);
+    fn rates(&mut self, qdd: &[Real; NQ], sdot: &[Real; NS]);
 }
 
 impl Sink for Evaluation {
@@ -479,7 +480,7 @@ impl Sink for Evaluation {
         kin: &Kinematics,
         contacts: &[Contact; 2],
         mass: &MassMatrix,
-        net_force: &[f64; NQ],
+        net_force: &[Real; NQ],
     ) {
         self.kin = *kin;
         self.contacts = *contacts;
@@ -487,7 +488,7 @@ impl Sink for Evaluation {
         self.net_force = *net_force;
     }
     #[inline(always)]
-    fn rates(&mut self, qdd: &[f64; NQ], sdot: &[f64; NS]) {
+    fn rates(&mut self, qdd: &[Real; NQ], sdot: &[Real; NS]) {
         self.qdd = *qdd;
         self.sdot = *sdot;
     }
@@ -496,16 +497,16 @@ impl Sink for Evaluation {
 /// Only the rates `(q̈, ṡ)`: what an integrator stage needs.
 #[derive(Clone, Copy, Debug, Default)]
 pub(crate) struct Rates {
-    pub qdd: [f64; NQ],
-    pub sdot: [f64; NS],
+    pub qdd: [Real; NQ],
+    pub sdot: [Real; NS],
 }
 
 impl Sink for Rates {
     const KEEP_STAGES: bool = false;
     #[inline(always)]
-    fn stages(&mut self, _: &Kinematics, _: &[Contact; 2], _: &MassMatrix, _: &[f64; NQ]) {}
+    fn stages(&mut self, _: &Kinematics, _: &[Contact; 2], _: &MassMatrix, _: &[Real; NQ]) {}
     #[inline(always)]
-    fn rates(&mut self, qdd: &[f64; NQ], sdot: &[f64; NS]) {
+    fn rates(&mut self, qdd: &[Real; NQ], sdot: &[Real; NS]) {
         self.qdd = *qdd;
         self.sdot = *sdot;
     }
@@ -515,7 +516,7 @@ impl Sink for Rates {
 /// not. One branch in the common case (the tests are combined without
 /// short-circuit).
 #[inline(always)]
-fn check_finite(qdd: &[f64; NQ], sdot: &[f64; NS]) -> Result<(), DynamicsError> {
+fn check_finite(qdd: &[Real; NQ], sdot: &[Real; NS]) -> Result<(), DynamicsError> {
     if crate::state::all_finite(qdd) & crate::state::all_finite(sdot) {
         return Ok(());
     }
@@ -524,7 +525,7 @@ fn check_finite(qdd: &[f64; NQ], sdot: &[f64; NS]) -> Result<(), DynamicsError> 
 
 #[cold]
 #[inline(never)]
-fn first_non_finite(qdd: &[f64; NQ], sdot: &[f64; NS]) -> Result<(), DynamicsError> {
+fn first_non_finite(qdd: &[Real; NQ], sdot: &[Real; NS]) -> Result<(), DynamicsError> {
     for (i, v) in qdd.iter().chain(sdot).enumerate() {
         if !v.is_finite() {
             return Err(DynamicsError::NonFinite(i));

@@ -6,6 +6,7 @@ use super::contact::Contact;
 use super::kinematics::Kinematics;
 use super::{Evaluation, Model};
 use crate::coords::{Axle, Y_F};
+use crate::real::Real;
 use crate::state::State;
 
 /// Energy split by kind [J].
@@ -13,16 +14,16 @@ use crate::state::State;
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct Energy {
     /// `½ q̇ᵀ M q̇`.
-    pub kinetic: f64,
+    pub kinetic: Real,
     /// `Σ m g y` over the seven bodies (ground at y = 0).
-    pub gravity: f64,
+    pub gravity: Real,
     /// Suspension springs and stops, sidewalls, contact and tread springs.
-    pub elastic: f64,
+    pub elastic: Real,
 }
 
 impl Energy {
     /// Kinetic + gravity + elastic [J].
-    pub fn total(&self) -> f64 {
+    pub fn total(&self) -> Real {
         self.kinetic + self.gravity + self.elastic
     }
 }
@@ -34,7 +35,7 @@ impl Model {
         state: &State,
         kin: &Kinematics,
         contacts: &[Contact; 2],
-    ) -> (f64, f64) {
+    ) -> (Real, Real) {
         let p = self.params();
         let q = &state.q;
         let mut gravity = p.m_f * p.g * q[Y_F];
@@ -66,7 +67,7 @@ impl Model {
     /// Energy of the evaluated state.
     pub fn energy(&self, state: &State, eval: &Evaluation) -> Energy {
         let mv = eval.mass.mul(&state.qd);
-        let kinetic = 0.5 * state.qd.iter().zip(&mv).map(|(a, b)| a * b).sum::<f64>();
+        let kinetic = 0.5 * state.qd.iter().zip(&mv).map(|(a, b)| a * b).sum::<Real>();
         let (gravity, elastic) = self.potential(state, &eval.kin, &eval.contacts);
         Energy {
             kinetic,

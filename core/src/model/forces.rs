@@ -10,6 +10,7 @@ use super::contact::Contact;
 use super::kinematics::{dot, Kinematics, V2};
 use super::Model;
 use crate::coords::{Axle, NQ, THETA_F, X_F, Y_F};
+use crate::real::Real;
 use crate::state::Input;
 
 /// One force element of docs/model.md, or the velocity-product terms.
@@ -82,13 +83,13 @@ pub(crate) struct AxleLoads {
     /// Force at the link centre of mass [N].
     pub link_com: V2,
     /// Moment on the link [N·m].
-    pub link_moment: f64,
+    pub link_moment: Real,
     /// Moment on the wheel [N·m].
-    pub wheel_moment: f64,
+    pub wheel_moment: Real,
     /// Moment on the tire belt [N·m].
-    pub tire_moment: f64,
+    pub tire_moment: Real,
     /// Vertical force on the tire belt [N].
-    pub tire_vertical: f64,
+    pub tire_vertical: Real,
 }
 
 /// Loads on the whole car.
@@ -97,15 +98,15 @@ pub(crate) struct Loads {
     /// Force at the frame centre of mass [N].
     pub frame_force: V2,
     /// Moment on the frame [N·m].
-    pub frame_moment: f64,
+    pub frame_moment: Real,
     pub axles: [AxleLoads; 2],
 }
 
 /// Everything an element may read.
 pub(crate) struct Context<'a> {
     pub model: &'a Model,
-    pub q: &'a [f64; NQ],
-    pub qd: &'a [f64; NQ],
+    pub q: &'a [Real; NQ],
+    pub qd: &'a [Real; NQ],
     pub input: &'a Input,
     pub kin: &'a Kinematics,
     pub contacts: &'a [Contact; 2],
@@ -113,7 +114,7 @@ pub(crate) struct Context<'a> {
 
 /// Bump/rebound stop moment for compression `psi` [N·m].
 #[inline(always)]
-pub(crate) fn stop_moment(k_bump: f64, psi_bump: f64, psi: f64) -> f64 {
+pub(crate) fn stop_moment(k_bump: Real, psi_bump: Real, psi: Real) -> Real {
     if psi > psi_bump {
         k_bump * (psi - psi_bump)
     } else if psi < -psi_bump {
@@ -283,7 +284,7 @@ impl Loads {
             let kin = cx.kin.axle(axle);
             let l = cx.model.axle(axle).length;
             let b2 = kin.beta_dot * kin.beta_dot;
-            let acc = |arm: f64| {
+            let acc = |arm: Real| {
                 [
                     -w2 * kin.a[0] - b2 * arm * kin.e[0],
                     -w2 * kin.a[1] - b2 * arm * kin.e[1],
@@ -300,7 +301,7 @@ impl Loads {
 
     /// Generalized force of these loads (virtual work).
     #[inline(always)]
-    pub fn project(&self, model: &Model, kin: &Kinematics) -> [f64; NQ] {
+    pub fn project(&self, model: &Model, kin: &Kinematics) -> [Real; NQ] {
         let mut out = [0.0; NQ];
         out[THETA_F] = self.frame_moment;
         out[X_F] = self.frame_force[0];

@@ -20,29 +20,30 @@ use super::kinematics::Kinematics;
 use super::Model;
 use crate::coords::{Axle, NQ, THETA_F, THETA_WF, X_F, Y_F};
 use crate::params::Params;
+use crate::real::Real;
 use crate::state::{Input, State};
 
 /// Per-axle constants of the fused equations [SI].
 #[derive(Clone, Copy, Debug, Default)]
 pub(crate) struct AxleFused {
     /// Link length `l` [m].
-    l: f64,
+    l: Real,
     /// Mass moving with the hub horizontally: link, wheel and tire [kg].
-    mass_x: f64,
+    mass_x: Real,
     /// Mass moving with the hub vertically: link and wheel [kg].
-    mass_y: f64,
+    mass_y: Real,
     /// First moment about the hinge of what moves with the link along x,
     /// `l (m_l/2 + m_w + m_t)` [kg·m].
-    moment_x: f64,
+    moment_x: Real,
     /// Same along y, `l (m_l/2 + m_w)` [kg·m].
-    moment_y: f64,
+    moment_y: Real,
     /// `m_t l` [kg·m] and `m_t l²` [kg·m²]: the tire follows the hub only in x.
-    tire_l: f64,
-    tire_l2: f64,
+    tire_l: Real,
+    tire_l2: Real,
     /// Link inertia about the hinge without the tire, `J_l + l² (m_l/4 + m_w)` [kg·m²].
-    link_inertia: f64,
+    link_inertia: Real,
     /// Weight of link and wheel, `(m_l + m_w) g` [N].
-    weight_y: f64,
+    weight_y: Real,
 }
 
 /// Constants of the hot path, derived once in `Model::new`.
@@ -50,22 +51,22 @@ pub(crate) struct AxleFused {
 pub(crate) struct FusedConstants {
     axles: [AxleFused; 2],
     /// Constant part of `M[theta_f, theta_f]`: `J_f + Σ (m_l + m_w) |h_k|²` [kg·m²].
-    pitch_inertia: f64,
+    pitch_inertia: Real,
     /// `M[x_f, x_f]`, `M[y_f, y_f]` (constant) [kg].
-    mass_x: f64,
-    mass_y: f64,
+    mass_x: Real,
+    mass_y: Real,
     /// Frame weight `m_f g` [N].
-    frame_weight: f64,
+    frame_weight: Real,
     /// Tire weight `m_t g` [N].
-    tire_weight: f64,
+    tire_weight: Real,
     /// Reciprocal of the constant diagonal of `M` on `theta_wF … y_tR`.
-    inv_diagonal: [f64; 6],
+    inv_diagonal: [Real; 6],
 }
 
 impl FusedConstants {
     pub(crate) fn new(p: &Params) -> FusedConstants {
         let half = 0.5;
-        let axle = |l: f64| AxleFused {
+        let axle = |l: Real| AxleFused {
             l,
             mass_x: p.m_l + p.m_w + p.m_t,
             mass_y: p.m_l + p.m_w,
@@ -78,7 +79,7 @@ impl FusedConstants {
         };
         let front = axle(p.l_f);
         let rear = axle(p.l_r);
-        let h2 = |x: f64, y: f64| x * x + y * y;
+        let h2 = |x: Real, y: Real| x * x + y * y;
         FusedConstants {
             axles: [front, rear],
             pitch_inertia: p.j_f + (p.m_l + p.m_w) * (h2(p.h_f_x, p.h_f_y) + h2(p.h_r_x, p.h_r_y)),
@@ -97,11 +98,11 @@ impl FusedConstants {
 #[derive(Clone, Copy, Debug, Default)]
 pub(crate) struct MassBlock {
     /// Upper triangle of `A`: `a00, a01, a02, a11, a12, a22`.
-    pub a: [f64; 6],
+    pub a: [Real; 6],
     /// Coupling column of each link `[front, rear]` to `(theta_f, x_f, y_f)`.
-    pub b: [[f64; 3]; 2],
+    pub b: [[Real; 3]; 2],
     /// Link diagonal `[front, rear]`.
-    pub d: [f64; 2],
+    pub d: [Real; 2],
 }
 
 impl MassBlock {
@@ -110,7 +111,7 @@ impl MassBlock {
     /// constant diagonal by its reciprocals. `None` unless `M` is positive
     /// definite.
     #[inline(always)]
-    pub fn solve(&self, model: &Model, rhs: &[f64; NQ]) -> Option<[f64; NQ]> {
+    pub fn solve(&self, model: &Model, rhs: &[Real; NQ]) -> Option<[Real; NQ]> {
         let c = &model.fused;
         let (a, b, d) = (&self.a, &self.b, &self.d);
         let inv_d = [1.0 / d[0], 1.0 / d[1]];
@@ -167,7 +168,7 @@ impl MassBlock {
     /// The same matrix as `MassMatrix` (for `Evaluation`).
     #[inline(always)]
     pub fn mass_matrix(&self, p: &Params) -> super::MassMatrix {
-        let mut m = nalgebra::SMatrix::<f64, 5, 5>::zeros();
+        let mut m = nalgebra::SMatrix::<Real, 5, 5>::zeros();
         let a = &self.a;
         let upper = [
             (0, 0, a[0]),
@@ -205,7 +206,7 @@ pub(crate) fn force_and_mass(
     input: &Input,
     kin: &Kinematics,
     contacts: &[Contact; 2],
-) -> ([f64; NQ], MassBlock) {
+) -> ([Real; NQ], MassBlock) {
     let p = model.params();
     let c = &model.fused;
     let (q, qd) = (&state.q, &state.qd);

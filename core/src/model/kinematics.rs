@@ -8,16 +8,17 @@
 
 use super::Model;
 use crate::coords::{Axle, NQ, THETA_F, X_F, Y_F};
+use crate::real::Real;
 
 /// 2-vector helpers on plain arrays (the hot path stays free of generic code).
-pub(crate) type V2 = [f64; 2];
+pub(crate) type V2 = [Real; 2];
 
 #[inline(always)]
 pub(crate) fn perp(v: V2) -> V2 {
     [-v[1], v[0]]
 }
 #[inline(always)]
-pub(crate) fn dot(a: V2, b: V2) -> f64 {
+pub(crate) fn dot(a: V2, b: V2) -> Real {
     a[0] * b[0] + a[1] * b[1]
 }
 
@@ -37,26 +38,26 @@ pub(crate) struct AxleKinematics {
     /// Hub velocity [m/s].
     pub hub_vel: V2,
     /// Link angular rate [rad/s].
-    pub beta_dot: f64,
+    pub beta_dot: Real,
     /// Suspension compression angle `psi` [rad] (positive = bump).
-    pub psi: f64,
+    pub psi: Real,
     /// Compression rate [rad/s].
-    pub psi_dot: f64,
+    pub psi_dot: Real,
 }
 
 /// Kinematics of the whole car at one `(q, q̇)`.
 #[derive(Clone, Copy, Debug, Default)]
 pub(crate) struct Kinematics {
-    pub pitch_sin: f64,
-    pub pitch_cos: f64,
-    pub pitch_rate: f64,
+    pub pitch_sin: Real,
+    pub pitch_cos: Real,
+    pub pitch_rate: Real,
     pub axles: [AxleKinematics; 2],
 }
 
 impl Kinematics {
     #[inline(always)]
-    pub fn new(model: &Model, q: &[f64; NQ], qd: &[f64; NQ]) -> Kinematics {
-        let (s, c) = libm::sincos(q[THETA_F]);
+    pub fn new(model: &Model, q: &[Real; NQ], qd: &[Real; NQ]) -> Kinematics {
+        let (s, c) = crate::real::sincos(q[THETA_F]);
         Kinematics {
             pitch_sin: s,
             pitch_cos: c,
@@ -75,7 +76,7 @@ impl Kinematics {
 
     /// Hub (tire contact) x [m] and x-velocity [m/s] of each axle, `[front, rear]`.
     #[inline]
-    pub fn hub_x(&self) -> ([f64; 2], [f64; 2]) {
+    pub fn hub_x(&self) -> ([Real; 2], [Real; 2]) {
         let [f, r] = &self.axles;
         ([f.hub[0], r.hub[0]], [f.hub_vel[0], r.hub_vel[0]])
     }
@@ -94,10 +95,10 @@ impl Kinematics {
 fn axle(
     model: &Model,
     axle: Axle,
-    s: f64,
-    c: f64,
-    q: &[f64; NQ],
-    qd: &[f64; NQ],
+    s: Real,
+    c: Real,
+    q: &[Real; NQ],
+    qd: &[Real; NQ],
 ) -> AxleKinematics {
     let k = model.axle(axle);
     let h = k.hinge;
@@ -109,9 +110,9 @@ fn axle(
     // sincos of the small angle from the link's neutral direction (0 or π):
     // no argument reduction for beta_R ≈ π, and sin/cos(β) = ±sin/cos(β − β0).
     let (sb, cb) = match axle {
-        Axle::Front => libm::sincos(beta),
+        Axle::Front => crate::real::sincos(beta),
         Axle::Rear => {
-            let (s, c) = libm::sincos(beta - core::f64::consts::PI);
+            let (s, c) = crate::real::sincos(beta - crate::real::consts::PI);
             (-s, -c)
         }
     };

@@ -23,6 +23,7 @@ mod fused;
 mod kinematics;
 mod points;
 
+use crate::real::Real;
 pub use contact::{Contact, ContactLaw, ContactRegime};
 pub use dynamics::{DynamicsError, Evaluation, MassMatrix};
 pub(crate) use dynamics::{Gripped, RoadUnder, Sampled};
@@ -37,11 +38,11 @@ use crate::params::{ParamError, Params};
 /// Per-axle constants gathered from `Params` once.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct AxleConstants {
-    pub hinge: [f64; 2],
-    pub length: f64,
-    pub k_s: f64,
-    pub c_s: f64,
-    pub psi_pre: f64,
+    pub hinge: [Real; 2],
+    pub length: Real,
+    pub k_s: Real,
+    pub c_s: Real,
+    pub psi_pre: Real,
 }
 
 /// A validated car model. Constant after construction; every evaluation
@@ -99,7 +100,7 @@ impl Model {
 
     /// Anchors that make the tread deflection zero at `q`:
     /// `s_k = x_tk + r0 theta_tk`.
-    pub fn relaxed_anchors(&self, q: &[f64; NQ]) -> [f64; NS] {
+    pub fn relaxed_anchors(&self, q: &[Real; NQ]) -> [Real; NS] {
         let kin = Kinematics::new(self, q, &[0.0; NQ]);
         Axle::ALL.map(|axle| kin.axle(axle).hub[0] + self.params.r0 * q[axle.tire_angle()])
     }
@@ -108,7 +109,7 @@ impl Model {
 impl Model {
     /// Horizontal position `x_tk` [m] and velocity `ẋ_tk` [m/s] of each tire
     /// centre (the hub's), `[front, rear]`: where a road profile is read.
-    pub fn tire_x(&self, state: &crate::State) -> ([f64; 2], [f64; 2]) {
+    pub fn tire_x(&self, state: &crate::State) -> ([Real; 2], [Real; 2]) {
         let kin = Kinematics::new(self, &state.q, &state.qd);
         let f = kin.axle(Axle::Front);
         let r = kin.axle(Axle::Rear);
