@@ -11,9 +11,8 @@
 //! both cores format. Memory is bounded whatever the duration. The header
 //! is `name [unit]` per column; every number is written in the shortest
 //! form that reads back to the same bits (integers without a fraction, e.g.
-//! the step count; others as `zmij` prints them, the same text as `ryu`,
-//! e.g. `0.001`, `1.5e-7`; `NaN`, `inf`, `-inf`), so equal text means equal
-//! bits.
+//! the step count; others as `zmij` prints them, e.g. `0.001`, `1.5e-7`;
+//! `NaN`, `inf`, `-inf`), so equal text means equal bits.
 
 use crate::batch::{Batched, Delivery, Sink, Sizes};
 use crate::output::temporary_beside;
