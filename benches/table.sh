@@ -50,7 +50,7 @@ if command -v cyclictest >/dev/null; then
         echo "== 1 kHz: $part, ${DURATION} s" >&2
         case $part in
         cyclictest-*)
-            cyclictest -m -q -p 80 -a 1 -t 1 -i 1000 -D "${DURATION}s" -h 100000 > "$OUT/$part.txt" ;;
+            cyclictest -m -q -p 80 -a 1 -t 1 -i 1000 -D "${DURATION}s" -N -h 2000000 > "$OUT/$part.txt" ;;
         run)
             prefix="table-1k-$$"
             $B run --rate 1000 --cpu 1 --priority 80 --duration "$DURATION" --service-prefix "$prefix" \

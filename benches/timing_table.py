@@ -7,28 +7,32 @@ from pathlib import Path
 
 
 def cyclictest_summary(path):
-    """p50/p99/p99.9/max [µs] from a cyclictest -h histogram (1 µs buckets)."""
-    hist, overflow, max_us = [], 0, None
+    """p50/p99/p99.9/max [µs] from a `cyclictest -N -h` histogram (1 ns
+    buckets; `-N` matters: without it cyclictest truncates every latency to
+    whole µs, which puts its median ~0.5 µs below the true one while the
+    halfcar loop's is exact)."""
+    hist, overflow, max_ns = [], 0, None
     for line in path.read_text().splitlines():
         if line.startswith("# Max Latencies:"):
-            max_us = int(line.split(":")[1].split()[0])
+            max_ns = int(line.split(":")[1].split()[0])
         elif line.startswith("# Histogram Overflows:"):
             overflow = int(line.split(":")[1].split()[0])
         elif line and not line.startswith("#"):
             parts = line.split()
-            if len(parts) >= 2:
+            if len(parts) >= 2 and int(parts[1]):
                 hist.append((int(parts[0]), int(parts[1])))
     total = sum(c for _, c in hist) + overflow
 
     def q(p):
         need, seen = p * total, 0
-        for us, c in hist:
+        for ns, c in hist:
             seen += c
             if seen >= need:
-                return float(us)
-        return float(max_us)
+                return ns / 1000
+        return max_ns / 1000  # in the overflow: at most the maximum
 
-    return {"count": total, "p50_us": q(0.5), "p99_us": q(0.99), "p999_us": q(0.999), "max_us": float(max_us)}
+    return {"count": total, "p50_us": q(0.5), "p99_us": q(0.99), "p999_us": q(0.999),
+            "max_us": max_ns / 1000}
 
 
 def fmt(s):
