@@ -274,6 +274,10 @@ fn clocked_loop(cycle: &mut Cycle, settings: &Settings) -> OverrunCounts {
     pacer.counts()
 }
 
+/// Lock-step: how often the control service is polled while step requests
+/// are served [ns].
+pub const CONTROL_POLL_NS: u64 = 50_000;
+
 /// Lock-step: serve step requests until stopped. Spins while requests keep
 /// coming (for a low round-trip time), sleeps 100 µs between polls after
 /// 1 ms without one.
@@ -284,6 +288,7 @@ fn lock_step_loop(cycle: &mut Cycle, settings: &Settings) -> Result<OverrunCount
         .map_err(|e| anyhow::anyhow!("cannot create the lock-step server: {e:?}"))?;
     cycle.publish_current();
     let mut last_request = now_ns();
+    let mut control_due = last_request;
     loop {
         let now = now_ns();
         let finished = settings
@@ -293,7 +298,15 @@ fn lock_step_loop(cycle: &mut Cycle, settings: &Settings) -> Result<OverrunCount
         if finished || signals::stop_requested() || settings.end_ns.is_some_and(|end| now > end) {
             break;
         }
-        if cycle.serve(&server) + cycle.serve_control() > 0 {
+        // Step requests are polled on every turn, control requests at most
+        // every `CONTROL_POLL_NS` (an empty poll costs as much as a quarter
+        // of the turn, which a step request arriving meanwhile would wait).
+        let mut served = cycle.serve(&server);
+        if now >= control_due {
+            control_due = now + CONTROL_POLL_NS;
+            served += cycle.serve_control();
+        }
+        if served > 0 {
             last_request = now_ns();
         } else if now - last_request > 1_000_000 {
             std::thread::sleep(Duration::from_micros(100));
