@@ -83,8 +83,8 @@ fn number<'a>(v: f64, float: &'a mut zmij::Buffer, int: &'a mut itoa::Buffer) ->
     }
 }
 
-/// Rows below which a batch is formatted on the writer thread alone
-/// (handing half to the helper costs about as much as formatting 20 rows).
+/// Rows below which a batch is formatted on the writer thread alone (the
+/// small batches of a live run's CSV are not worth a hand-over).
 const SPLIT_ROWS: usize = 256;
 
 type Rows = Vec<[f64; ROW_LEN]>;
