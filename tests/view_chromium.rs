@@ -1,39 +1,158 @@
 //! The live view in a real browser: headless Chromium loads the page of
-//! `halfcar view` against a running model. The page shows a sample the
-//! model published while the browser was open, with exactly the model's
-//! speed for that sample, after more than one pushed message; the drawn
-//! page is not blank. The screenshot is kept in the test's temporary
-//! folder (its path is printed).
+//! `halfcar view` against a running model, driven over the DevTools
+//! protocol so that the test waits in real time for the page to follow the
+//! model (headless virtual time does not wait for WebSocket messages). The
+//! page shows a sample the model published while the browser was open,
+//! with exactly the model's speed for that sample, after more than one
+//! pushed message; the drawn page is not blank. The screenshot is kept in
+//! the test's temporary folder (its path is printed), and is README's
+//! picture with `HALFCAR_WRITE_GALLERY=1 cargo test --release --test
+//! view_chromium`.
 
+use base64::Engine;
 use halfcar_hil::ipc::services::{self, Names};
 use halfcar_suite::procs::*;
 use halfcar_suite::temp_dir;
 use std::collections::BTreeMap;
+use std::io::{Read, Write};
+use std::net::TcpStream;
 use std::path::Path;
-use std::process::Command;
+use std::process::{Command, Stdio};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
-fn chromium(dir: &Path, url: &str, extra: &[String]) -> std::process::Output {
-    let profile = dir.join(format!("profile-{}", extra.len()));
-    let mut cmd = Command::new("chromium");
-    cmd.args([
-        "--headless",
-        "--no-sandbox",
-        "--disable-gpu",
-        "--disable-background-networking",
-        "--disable-component-update",
-        "--disable-sync",
-        "--no-first-run",
-        "--hide-scrollbars",
-        "--window-size=1200,800",
-        "--virtual-time-budget=3000",
-    ])
-    .arg(format!("--user-data-dir={}", profile.display()))
-    .args(extra)
-    .arg(url);
-    halfcar_suite::tools::run_with_timeout(&mut cmd, Duration::from_secs(90))
+/// Headless Chromium with the DevTools protocol on a WebSocket: one page,
+/// driven by commands, killed on drop.
+struct Browser {
+    child: std::process::Child,
+    page: tungstenite::WebSocket<TcpStream>,
+    next_id: u64,
+}
+
+impl Browser {
+    /// Start Chromium (its DevTools port chosen by itself and read from
+    /// `DevToolsActivePort` in its profile folder) and connect to its page.
+    fn start(dir: &Path) -> Browser {
+        let profile = dir.join("profile");
+        let child = Command::new("chromium")
+            .args([
+                "--headless",
+                "--no-sandbox",
+                "--disable-gpu",
+                "--disable-background-networking",
+                "--disable-component-update",
+                "--disable-sync",
+                "--no-first-run",
+                "--hide-scrollbars",
+                "--window-size=1200,800",
+                "--remote-debugging-address=127.0.0.1",
+                "--remote-debugging-port=0",
+            ])
+            .arg(format!("--user-data-dir={}", profile.display()))
+            .arg("about:blank")
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("start chromium");
+        let port_file = profile.join("DevToolsActivePort");
+        let port: u16 = wait_until("chromium's DevTools port", PATIENCE, || {
+            std::fs::read_to_string(&port_file)
+                .ok()?
+                .lines()
+                .next()?
+                .trim()
+                .parse()
+                .ok()
+        });
+        let ws = wait_until("chromium's page", PATIENCE, || page_socket_url(port));
+        let stream = TcpStream::connect(("127.0.0.1", port)).expect("connect to DevTools");
+        stream
+            .set_read_timeout(Some(Duration::from_secs(30)))
+            .unwrap();
+        let (page, _) = tungstenite::client(ws.as_str(), stream).expect("DevTools WebSocket");
+        Browser {
+            child,
+            page,
+            next_id: 0,
+        }
+    }
+
+    /// Send `method` with `params` and return the command's `result`.
+    fn call(&mut self, method: &str, params: serde_json::Value) -> serde_json::Value {
+        self.next_id += 1;
+        let id = self.next_id;
+        let msg = serde_json::json!({"id": id, "method": method, "params": params});
+        self.page
+            .send(tungstenite::Message::text(msg.to_string()))
+            .expect("send a DevTools command");
+        loop {
+            let reply = self.page.read().expect("read from DevTools");
+            let Ok(text) = reply.to_text() else { continue };
+            let Ok(v) = serde_json::from_str::<serde_json::Value>(text) else {
+                continue;
+            };
+            // Events (no `id`) and answers to other commands are skipped.
+            if v["id"].as_u64() == Some(id) {
+                assert!(v.get("error").is_none(), "{method}: {v}");
+                return v["result"].clone();
+            }
+        }
+    }
+
+    /// The page's HTML as it is now.
+    fn dom(&mut self) -> String {
+        let r = self.call(
+            "Runtime.evaluate",
+            serde_json::json!({"expression": "document.documentElement.outerHTML", "returnByValue": true}),
+        );
+        r["result"]["value"]
+            .as_str()
+            .unwrap_or_default()
+            .to_string()
+    }
+}
+
+impl Drop for Browser {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+/// The DevTools WebSocket URL of the browser's page, from `/json/list`.
+fn page_socket_url(port: u16) -> Option<String> {
+    let mut http = TcpStream::connect(("127.0.0.1", port)).ok()?;
+    http.set_read_timeout(Some(Duration::from_secs(5))).ok()?;
+    http.write_all(b"GET /json/list HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n")
+        .ok()?;
+    // The DevTools server may keep the connection open: read the head, then
+    // exactly `Content-Length` bytes.
+    let (mut bytes, mut buf) = (Vec::new(), [0u8; 4096]);
+    let body = loop {
+        let n = http.read(&mut buf).ok()?;
+        if n == 0 {
+            return None;
+        }
+        bytes.extend_from_slice(&buf[..n]);
+        let text = String::from_utf8_lossy(&bytes);
+        let Some((head, body)) = text.split_once("\r\n\r\n") else {
+            continue;
+        };
+        let length: usize = head.lines().find_map(|l| {
+            let (k, v) = l.split_once(':')?;
+            k.eq_ignore_ascii_case("content-length")
+                .then(|| v.trim().parse().ok())?
+        })?;
+        if body.len() >= length {
+            break body[..length].to_string();
+        }
+    };
+    let targets: serde_json::Value = serde_json::from_str(&body).ok()?;
+    targets.as_array()?.iter().find(|t| t["type"] == "page")?["webSocketDebuggerUrl"]
+        .as_str()
+        .map(str::to_string)
 }
 
 /// The attribute `data-NAME` of the page's speed element.
@@ -103,28 +222,21 @@ fn the_live_view_draws_the_car_and_follows_the_model() {
         newest(&log).filter(|(_, v)| *v > 0.5).map(|_| ())
     });
 
-    // Headless Chromium's virtual time does not wait for the network: on a
-    // loaded machine it may dump the page before the first WebSocket
-    // message, or after the first. Up to 12 tries; each is judged against the samples the model
-    // published while that browser ran.
-    let mut tries = 0;
-    let (dom, seq_before, seq_after) = loop {
-        tries += 1;
-        let (seq_before, _) = newest(&log).unwrap();
-        let dom = chromium(&dir, &url, &["--dump-dom".to_string()]);
-        let (seq_after, _) = newest(&log).unwrap();
-        assert!(
-            dom.status.success(),
-            "{}",
-            String::from_utf8_lossy(&dom.stderr)
-        );
-        let dom = String::from_utf8_lossy(&dom.stdout).into_owned();
+    // Open the page, then wait in real time until it has followed the model
+    // (2 messages) or a minute has passed.
+    let mut browser = Browser::start(&dir);
+    let (seq_before, _) = newest(&log).unwrap();
+    browser.call("Page.navigate", serde_json::json!({ "url": url }));
+    let start = std::time::Instant::now();
+    let dom = loop {
+        let dom = browser.dom();
         let followed = shown::<f64>(&dom, "messages").is_some_and(|m| m >= 2.0);
-        if followed || tries == 12 {
-            break (dom, seq_before, seq_after);
+        if followed || start.elapsed() > Duration::from_secs(60) {
+            break dom;
         }
-        println!("try {tries}: the page had fewer than 2 messages");
+        std::thread::sleep(Duration::from_millis(100));
     };
+    let (seq_after, _) = newest(&log).unwrap();
     let get = |name: &str| -> f64 {
         shown(&dom, name).unwrap_or_else(|| panic!("no data-{name} in the page:\n{dom}"))
     };
@@ -172,12 +284,23 @@ fn the_live_view_draws_the_car_and_follows_the_model() {
     assert!(dom.contains("class=\"uplot"), "the charts were made");
 
     let shot = dir.join("live-view.png");
-    let out = chromium(&dir, &url, &[format!("--screenshot={}", shot.display())]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    let png = browser.call(
+        "Page.captureScreenshot",
+        serde_json::json!({"format": "png"}),
     );
+    let png = base64::engine::general_purpose::STANDARD
+        .decode(png["data"].as_str().expect("screenshot data"))
+        .expect("base64 screenshot");
+    std::fs::write(&shot, &png).unwrap();
+    drop(browser);
+    // README's picture of the view: rewritten on request, as the gallery is.
+    if std::env::var_os("HALFCAR_WRITE_GALLERY").is_some() {
+        std::fs::write(
+            concat!(env!("CARGO_MANIFEST_DIR"), "/docs/live-view.png"),
+            &png,
+        )
+        .unwrap();
+    }
     let img = image::open(&shot).expect("a PNG screenshot").to_rgb8();
     // The car panel (left, below the header) holds the road, the frame and
     // the tires: many pixels that are neither the page's background nor white.
