@@ -218,6 +218,47 @@ unsafe fn sim_ref<'a>(sim: *const HalfcarSim) -> Result<&'a Inner, Error> {
     }
 }
 
+/// The arguments of a step: the live simulation and the input.
+///
+/// # Safety
+/// `sim` as `sim_mut`; `input` null or valid for a read.
+/// Inlined: `halfcar_step` costs what it did before it shared this.
+#[inline(always)]
+unsafe fn step_args<'a>(
+    sim: *mut HalfcarSim,
+    input: *const HalfcarInput,
+) -> Result<(&'a mut Inner, Input), Error> {
+    // SAFETY: caller's contract.
+    let sim = unsafe { sim_mut(sim) }?;
+    // SAFETY: caller's contract.
+    let input = unsafe { input.as_ref() }.ok_or_else(|| null("input"))?;
+    Ok((sim, input.into()))
+}
+
+/// A caller's buffer `what` of `len` doubles as room for the output
+/// channels (`len` ≥ `HALFCAR_N_OUTPUTS`).
+///
+/// # Safety
+/// `values` null or valid for `len` writes.
+unsafe fn channels_out<'a>(
+    values: *mut f64,
+    len: usize,
+    what: &str,
+) -> Result<&'a mut [f64; N_CHANNELS], Error> {
+    if values.is_null() {
+        return Err(null(what));
+    }
+    if len < N_CHANNELS {
+        return Err(Error::new(
+            HALFCAR_BUFFER_TOO_SMALL,
+            format!("{what} holds {len} doubles, {N_CHANNELS} needed"),
+        ));
+    }
+    // SAFETY: non-null and valid for `len` ≥ N_CHANNELS writes (caller's
+    // contract); f64 has no invalid bit patterns.
+    Ok(unsafe { &mut *values.cast::<[f64; N_CHANNELS]>() })
+}
+
 /// Default parameters with `count` named overrides applied and validated.
 ///
 /// # Safety
@@ -459,10 +500,8 @@ pub unsafe extern "C" fn halfcar_step(
 ) -> HalfcarStatus {
     guard(|| {
         // SAFETY: caller's contract.
-        let sim = unsafe { sim_mut(sim) }?;
-        // SAFETY: caller's contract.
-        let input = unsafe { input.as_ref() }.ok_or_else(|| null("input"))?;
-        sim.plant.step(&input.into()).map_err(step_error)
+        let (sim, input) = unsafe { step_args(sim, input) }?;
+        sim.plant.step(&input).map_err(step_error)
     })
 }
 
@@ -583,36 +622,21 @@ pub unsafe extern "C" fn halfcar_step_signals(
 ) -> HalfcarStatus {
     guard(|| {
         // SAFETY: caller's contract.
-        let sim = unsafe { sim_mut(sim) }?;
+        let (sim, mut u) = unsafe { step_args(sim, input) }?;
         // SAFETY: caller's contract.
-        let input = unsafe { input.as_ref() }.ok_or_else(|| null("input"))?;
-        if faulted.is_null() {
-            return Err(null("faulted"));
-        }
-        if truth.is_null() {
-            return Err(null("truth"));
-        }
-        if len < N_CHANNELS {
-            return Err(Error::new(
-                HALFCAR_BUFFER_TOO_SMALL,
-                format!("faulted and truth hold {len} doubles, {N_CHANNELS} needed"),
-            ));
-        }
-        let before = sim.signals.clone();
-        let mut u: Input = input.into();
+        let faulted = unsafe { channels_out(faulted, len, "faulted") }?;
+        // SAFETY: caller's contract.
+        let truth = unsafe { channels_out(truth, len, "truth") }?;
+        // Only the input signals change before the step: they alone are
+        // saved to undo a refused one.
         sim.signals.apply_input(sim.plant.time(), &mut u);
         if let Err(e) = sim.plant.step(&u) {
-            sim.signals = before;
+            sim.signals.undo_input();
             return Err(step_error(e));
         }
         let plant = &sim.plant;
-        let all = plant.outputs().values(plant.state());
-        let seen = sim.signals.apply_outputs(plant.time(), &all);
-        // SAFETY: both buffers have room for `len` ≥ N_CHANNELS doubles.
-        unsafe {
-            std::ptr::copy_nonoverlapping(all.as_ptr(), truth, N_CHANNELS);
-            std::ptr::copy_nonoverlapping(seen.as_ptr(), faulted, N_CHANNELS);
-        }
+        *truth = plant.outputs().values(plant.state());
+        *faulted = sim.signals.apply_outputs(plant.time(), truth);
         Ok(())
     })
 }
@@ -671,19 +695,10 @@ pub unsafe extern "C" fn halfcar_get_outputs(
     guard(|| {
         // SAFETY: caller's contract.
         let sim = unsafe { sim_ref(sim) }?;
-        if values.is_null() {
-            return Err(null("values"));
-        }
-        if len < N_CHANNELS {
-            return Err(Error::new(
-                HALFCAR_BUFFER_TOO_SMALL,
-                format!("values holds {len} doubles, {N_CHANNELS} needed"),
-            ));
-        }
+        // SAFETY: caller's contract.
+        let values = unsafe { channels_out(values, len, "values") }?;
         let plant = &sim.plant;
-        let all = plant.outputs().values(plant.state());
-        // SAFETY: `values` has room for `len` ≥ N_CHANNELS doubles.
-        unsafe { std::ptr::copy_nonoverlapping(all.as_ptr(), values, N_CHANNELS) };
+        *values = plant.outputs().values(plant.state());
         Ok(())
     })
 }
@@ -774,4 +789,114 @@ pub unsafe extern "C" fn halfcar_last_error(buf: *mut c_char, len: usize) -> Hal
 #[no_mangle]
 pub extern "C" fn halfcar_status_message(status: HalfcarStatus) -> *const c_char {
     status::message(status).as_ptr()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A simulation at the static equilibrium with signals whose memory
+    /// every sample changes: noise and a rate limit on the rear torque,
+    /// a delay on a sensor.
+    fn sim_with_signals() -> *mut HalfcarSim {
+        let mut sim = std::ptr::null_mut();
+        // SAFETY: valid pointers and NUL-terminated names throughout.
+        unsafe {
+            let ok = |status| assert_eq!(status, HALFCAR_OK, "{}", status::last_error());
+            ok(halfcar_create(
+                HALFCAR_PLANT_NONLINEAR,
+                1e-3,
+                std::ptr::null(),
+                std::ptr::null(),
+                0,
+                &mut sim,
+            ));
+            ok(halfcar_equilibrium(sim));
+            let mut id = 0;
+            for (target, effect, value, seed) in [
+                (c"u.T_R", HALFCAR_EFFECT_NOISE, 20.0, 7),
+                (c"u.T_R", HALFCAR_EFFECT_RATE_LIMIT, 5000.0, 0),
+                (c"wheel_speed_R", HALFCAR_EFFECT_DELAY, 3.0, 0),
+            ] {
+                ok(halfcar_signal_add(
+                    sim,
+                    target.as_ptr(),
+                    effect,
+                    value,
+                    seed,
+                    0.0,
+                    f64::INFINITY,
+                    &mut id,
+                ));
+            }
+        }
+        sim
+    }
+
+    /// `n` steps with signals at 300 N·m: the faulted and true outputs'
+    /// bits of each step and the active signals at the end.
+    fn steps(sim: *mut HalfcarSim, n: usize) -> (Vec<u64>, u64) {
+        let input = HalfcarInput {
+            torque: [0.0, 300.0],
+            ..Default::default()
+        };
+        let (mut faulted, mut truth) = ([0.0; N_CHANNELS], [0.0; N_CHANNELS]);
+        let mut bits = Vec::new();
+        for _ in 0..n {
+            // SAFETY: a live handle and buffers of N_CHANNELS doubles.
+            let status = unsafe {
+                halfcar_step_signals(
+                    sim,
+                    &input,
+                    faulted.as_mut_ptr(),
+                    truth.as_mut_ptr(),
+                    N_CHANNELS,
+                )
+            };
+            assert_eq!(status, HALFCAR_OK, "{}", status::last_error());
+            bits.extend(faulted.iter().chain(&truth).map(|v| v.to_bits()));
+        }
+        let mut active = 0;
+        // SAFETY: a live handle.
+        assert_eq!(
+            unsafe { halfcar_get_active_signals(sim, &mut active) },
+            HALFCAR_OK
+        );
+        (bits, active)
+    }
+
+    #[test]
+    fn a_refused_step_with_signals_changes_nothing_the_signals_memory_included() {
+        let (refused, reference) = (sim_with_signals(), sim_with_signals());
+        assert!(steps(refused, 20) == steps(reference, 20), "the same start");
+        let bad = HalfcarInput {
+            torque: [f64::NAN, 300.0],
+            ..Default::default()
+        };
+        let (mut faulted, mut truth) = ([-1.0; N_CHANNELS], [-1.0; N_CHANNELS]);
+        // SAFETY: a live handle and buffers of N_CHANNELS doubles.
+        let status = unsafe {
+            halfcar_step_signals(
+                refused,
+                &bad,
+                faulted.as_mut_ptr(),
+                truth.as_mut_ptr(),
+                N_CHANNELS,
+            )
+        };
+        assert_eq!(status, HALFCAR_NON_FINITE, "{}", status::last_error());
+        assert_eq!((faulted, truth), ([-1.0; N_CHANNELS], [-1.0; N_CHANNELS]));
+        // The noise draws, the rate limit and the delay line carry on as if
+        // the refused call had not been made.
+        let (after, active) = steps(refused, 50);
+        let (expected, expected_active) = steps(reference, 50);
+        let differ = after.iter().zip(&expected).filter(|(a, b)| a != b).count();
+        assert_eq!(differ, 0, "values that differ from the reference's");
+        assert_eq!((active, expected_active), (0b111, 0b111));
+        // SAFETY: live handles, destroyed once.
+        unsafe {
+            assert_eq!(halfcar_destroy(refused), HALFCAR_OK);
+            assert_eq!(halfcar_destroy(reference), HALFCAR_OK);
+        }
+    }
 }

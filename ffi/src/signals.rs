@@ -46,10 +46,21 @@ pub const HALFCAR_EFFECT_QUANTIZE: HalfcarEffect = 12;
 /// Fault, rate limit of `value` > 0 units per second.
 pub const HALFCAR_EFFECT_RATE_LIMIT: HalfcarEffect = 13;
 
+/// One signal's bench.
+type Bench = SignalBench<1, HALFCAR_DELAY_LINE>;
+
 /// The signals of one simulation.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Signals {
-    slots: [Option<SignalBench<1, HALFCAR_DELAY_LINE>>; HALFCAR_MAX_SIGNALS],
+    slots: [Option<Bench>; HALFCAR_MAX_SIGNALS],
+    /// The input signals' benches as the last `apply_input` found them,
+    /// for `undo_input` (sensor signals act after the step only).
+    before_input: [Option<Bench>; HALFCAR_MAX_SIGNALS],
+}
+
+/// The bench holds a signal on an input.
+fn on_input(bench: &Bench) -> bool {
+    matches!(bench.get(0), Some(s) if matches!(s.target, Target::Input(_)))
 }
 
 fn invalid(message: String) -> Error {
@@ -177,10 +188,27 @@ impl Signals {
             .fold(0, |bits, (id, _)| bits | 1 << id)
     }
 
-    /// The input signals on `input` for the step starting at `time` [s].
+    /// The input signals on `input` for the step starting at `time` [s];
+    /// what they remembered before is kept for `undo_input`.
     pub fn apply_input(&mut self, time: f64, input: &mut Input) {
-        for bench in self.slots.iter_mut().flatten() {
-            bench.apply_input(time, input);
+        for (bench, before) in self.slots.iter_mut().zip(&mut self.before_input) {
+            match bench {
+                Some(b) if on_input(b) => {
+                    *before = Some(b.clone());
+                    b.apply_input(time, input);
+                }
+                _ => *before = None,
+            }
+        }
+    }
+
+    /// Undo the last `apply_input` (its step was refused): the input
+    /// signals remember what they did before it, as the sensor ones do.
+    pub fn undo_input(&mut self) {
+        for (bench, before) in self.slots.iter_mut().zip(&mut self.before_input) {
+            if let Some(b) = before.take() {
+                *bench = Some(b);
+            }
         }
     }
 
