@@ -162,30 +162,67 @@ pub enum Effect {
 }
 
 impl Effect {
-    /// Name as in test files (`replace`, `stuck-last`, `rate-limit`, …).
-    pub const fn name(&self) -> &'static str {
+    /// Every effect's name as in test files (`replace`, `stuck-last`,
+    /// `rate-limit`, …): the overrides first, then the faults, in the
+    /// order of the variants (the control service's codes, from 1).
+    pub const NAMES: [&'static str; 12] = [
+        "replace",
+        "add",
+        "multiply",
+        "stuck",
+        "stuck-last",
+        "offset",
+        "gain",
+        "noise",
+        "dropout",
+        "delay",
+        "quantize",
+        "rate-limit",
+    ];
+    /// How many of `NAMES` are overrides.
+    const OVERRIDES: usize = 3;
+
+    /// Position of the effect's name in `NAMES`.
+    pub const fn index(&self) -> usize {
         match self {
-            Effect::Replace(_) => "replace",
-            Effect::Add(_) => "add",
-            Effect::Multiply(_) => "multiply",
-            Effect::StuckAt(_) => "stuck",
-            Effect::StuckLast => "stuck-last",
-            Effect::Offset(_) => "offset",
-            Effect::Gain(_) => "gain",
-            Effect::Noise { .. } => "noise",
-            Effect::Dropout(_) => "dropout",
-            Effect::Delay(_) => "delay",
-            Effect::Quantize(_) => "quantize",
-            Effect::RateLimit(_) => "rate-limit",
+            Effect::Replace(_) => 0,
+            Effect::Add(_) => 1,
+            Effect::Multiply(_) => 2,
+            Effect::StuckAt(_) => 3,
+            Effect::StuckLast => 4,
+            Effect::Offset(_) => 5,
+            Effect::Gain(_) => 6,
+            Effect::Noise { .. } => 7,
+            Effect::Dropout(_) => 8,
+            Effect::Delay(_) => 9,
+            Effect::Quantize(_) => 10,
+            Effect::RateLimit(_) => 11,
         }
+    }
+
+    /// Name as in test files (`NAMES`).
+    pub const fn name(&self) -> &'static str {
+        Self::NAMES[self.index()]
+    }
+
+    /// Position of `name` in `NAMES` (`None`: no such effect).
+    pub fn index_of(name: &str) -> Option<usize> {
+        Self::NAMES.iter().position(|n| *n == name)
+    }
+
+    /// The names of the overrides (`replace`, `add`, `multiply`).
+    pub fn override_names() -> &'static [&'static str] {
+        &Self::NAMES[..Self::OVERRIDES]
+    }
+
+    /// The names of the faults (`stuck` to `rate-limit`).
+    pub fn fault_names() -> &'static [&'static str] {
+        &Self::NAMES[Self::OVERRIDES..]
     }
 
     /// An override (`replace`, `add`, `multiply`) rather than a fault.
     pub const fn is_override(&self) -> bool {
-        matches!(
-            self,
-            Effect::Replace(_) | Effect::Add(_) | Effect::Multiply(_)
-        )
+        self.index() < Self::OVERRIDES
     }
 }
 

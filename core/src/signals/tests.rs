@@ -48,6 +48,44 @@ fn names_find_inputs_and_sensors_but_not_the_clock() {
 }
 
 #[test]
+fn every_effect_has_one_name_and_the_overrides_come_first() {
+    let every = [
+        Effect::Replace(1.0),
+        Effect::Add(1.0),
+        Effect::Multiply(1.0),
+        Effect::StuckAt(1.0),
+        Effect::StuckLast,
+        Effect::Offset(1.0),
+        Effect::Gain(1.0),
+        Effect::Noise {
+            std_dev: 1.0,
+            seed: 1,
+        },
+        Effect::Dropout(Dropout::Hold),
+        Effect::Delay(1),
+        Effect::Quantize(1.0),
+        Effect::RateLimit(1.0),
+    ];
+    assert_eq!(every.len(), Effect::NAMES.len());
+    let mut seen = [false; 12];
+    for e in every {
+        assert!(!seen[e.index()], "{e:?} shares index {}", e.index());
+        seen[e.index()] = true;
+        assert_eq!(Effect::index_of(e.name()), Some(e.index()), "{e:?}");
+        let listed = if e.is_override() {
+            Effect::override_names()
+        } else {
+            Effect::fault_names()
+        };
+        assert!(listed.contains(&e.name()), "{e:?}");
+    }
+    assert_eq!(Effect::override_names(), ["replace", "add", "multiply"]);
+    assert_eq!(Effect::StuckLast.name(), "stuck-last");
+    assert_eq!(Effect::RateLimit(1.0).name(), "rate-limit");
+    assert_eq!(Effect::index_of("rate_limit"), None);
+}
+
+#[test]
 fn a_window_includes_its_start_and_excludes_its_end() {
     let s = Signal::new(
         sensor(),

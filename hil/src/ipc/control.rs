@@ -46,21 +46,8 @@ pub const ACTIVATION_WINDOW: u32 = 1;
 /// `SignalSpec::activation`: active while switched on (`on`, `CMD_SWITCH`).
 pub const ACTIVATION_MANUAL: u32 = 2;
 
-/// Effects by code (`SignalSpec::effect`, from 1), named as in test files.
-pub const EFFECTS: [&str; 12] = [
-    "replace",
-    "add",
-    "multiply",
-    "stuck",
-    "stuck-last",
-    "offset",
-    "gain",
-    "noise",
-    "dropout",
-    "delay",
-    "quantize",
-    "rate-limit",
-];
+/// Effects by code (`SignalSpec::effect`, from 1): the core's names in their order.
+pub const EFFECTS: [&str; 12] = Effect::NAMES;
 
 /// One signal on the wire. Which parameter fields an effect uses:
 ///
@@ -293,10 +280,7 @@ impl std::error::Error for Reason {}
 
 /// The effect code of `name` (`EFFECTS`), from 1.
 pub fn effect_code(name: &str) -> Option<u32> {
-    EFFECTS
-        .iter()
-        .position(|e| *e == name)
-        .map(|i| i as u32 + 1)
+    Effect::index_of(name).map(|i| i as u32 + 1)
 }
 
 /// A signal and its initial switch from the wire, every field checked.
@@ -437,7 +421,7 @@ pub fn encode(signal: &Signal, on: bool) -> SignalSpec {
     SignalSpec {
         target_kind,
         target_index,
-        effect: effect_code(signal.effect.name()).unwrap_or(0),
+        effect: signal.effect.index() as u32 + 1,
         activation,
         value,
         seed,

@@ -559,20 +559,10 @@ fn signal_entry(
         };
         key(at("signal"), why)
     })?;
-    let kinds: &[&str] = if section == "override" {
-        &["replace", "add", "multiply"]
+    let kinds = if section == "override" {
+        Effect::override_names()
     } else {
-        &[
-            "stuck",
-            "stuck-last",
-            "offset",
-            "gain",
-            "noise",
-            "dropout",
-            "delay",
-            "quantize",
-            "rate-limit",
-        ]
+        Effect::fault_names()
     };
     // Which optional field each kind takes.
     let (effect, uses): (Effect, &[&str]) = {
