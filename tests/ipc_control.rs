@@ -228,6 +228,13 @@ fn refused_requests_name_their_reason_and_change_nothing() {
         Reason::UnknownSlot,
         "remove 3",
     );
+    // `slot` comes before `on` on the wire: the empty slot decides (a
+    // full slot with on = 2 is `bad-on`, below).
+    refused(
+        &control.command(CMD_SWITCH, 3, 2),
+        Reason::UnknownSlot,
+        "switch 3 with on = 2",
+    );
     refused(&control.command(9, 0, 0), Reason::BadCommand, "command 9");
     let after = control.command(CMD_LIST, 0, 0);
     assert_eq!((after.occupied, after.changes), (0, 0), "nothing changed");
@@ -318,8 +325,8 @@ fn refused_requests_name_their_reason_and_change_nothing() {
     model.signal(15);
     let report = model.json(PATIENCE);
     let signals = &report["signals"];
-    // 8 refused + 1 full + 2 switch refusals above, 1 from the command line.
-    assert_eq!(signals["control_refused"], 12, "{signals}");
+    // 9 refused + 1 full + 2 switch refusals above, 1 from the command line.
+    assert_eq!(signals["control_refused"], 13, "{signals}");
     let changes = signals["changes"].as_array().unwrap();
     let refusals: Vec<&str> = changes
         .iter()
@@ -335,6 +342,7 @@ fn refused_requests_name_their_reason_and_change_nothing() {
             "bad-value",
             "bad-mode",
             "bad-effect",
+            "unknown-slot",
             "unknown-slot",
             "bad-command",
             "bench-full",

@@ -161,8 +161,9 @@ impl ControlResponse {
     };
 }
 
-/// Why a request was refused (`ControlResponse::status`); the field named
-/// is the first bad one.
+/// Why a request was refused (`ControlResponse::status`): the first check
+/// that fails, in the order of docs/ipc.md (the command, the fields it
+/// does not use, the fields it uses in wire order, then the bench).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[repr(u32)]
 pub enum Reason {
@@ -283,7 +284,8 @@ pub fn effect_code(name: &str) -> Option<u32> {
     Effect::index_of(name).map(|i| i as u32 + 1)
 }
 
-/// A signal and its initial switch from the wire, every field checked.
+/// A signal and its initial switch from the wire, every field checked in
+/// wire order: the first bad field decides (docs/ipc.md).
 pub fn decode(spec: &SignalSpec) -> Result<(Signal, bool), Reason> {
     let i = spec.target_index as usize;
     let target = match spec.target_kind {
@@ -291,89 +293,62 @@ pub fn decode(spec: &SignalSpec) -> Result<(Signal, bool), Reason> {
         TARGET_OUTPUT if (2..N_CHANNELS).contains(&i) => Target::Output(i),
         _ => return Err(Reason::BadTarget),
     };
+    if !(1..=EFFECTS.len() as u32).contains(&spec.effect) {
+        return Err(Reason::BadEffect);
+    }
+    let manual = match spec.activation {
+        ACTIVATION_WINDOW => false,
+        ACTIVATION_MANUAL => true,
+        _ => return Err(Reason::BadActivation),
+    };
     let v = spec.value;
-    let finite = |v: f64| {
-        if v.is_finite() {
-            Ok(v)
-        } else {
-            Err(Reason::BadValue)
-        }
+    let value_ok = match spec.effect {
+        1..=4 | 6 | 7 => v.is_finite(),
+        8 => v.is_finite() && v >= 0.0,
+        11 | 12 => v.is_finite() && v > 0.0,
+        _ => v == 0.0,
     };
-    let positive = |v: f64| {
-        if v.is_finite() && v > 0.0 {
-            Ok(v)
-        } else {
-            Err(Reason::BadValue)
-        }
-    };
-    let unused = |v: f64| {
-        if v == 0.0 {
-            Ok(())
-        } else {
-            Err(Reason::BadValue)
-        }
-    };
-    let uses_seed = spec.effect == 8;
-    let uses_mode = matches!(spec.effect, 9 | 10);
-    let effect = match spec.effect {
-        1 => Effect::Replace(finite(v)?),
-        2 => Effect::Add(finite(v)?),
-        3 => Effect::Multiply(finite(v)?),
-        4 => Effect::StuckAt(finite(v)?),
-        5 => unused(v).map(|_| Effect::StuckLast)?,
-        6 => Effect::Offset(finite(v)?),
-        7 => Effect::Gain(finite(v)?),
-        8 if v.is_finite() && v >= 0.0 => Effect::Noise {
+    if !value_ok {
+        return Err(Reason::BadValue);
+    }
+    if spec.effect != 8 && spec.seed != 0 {
+        return Err(Reason::BadSeed);
+    }
+    let effect = match (spec.effect, spec.mode) {
+        (9, 0) => Effect::Dropout(Dropout::Hold),
+        (9, 1) => Effect::Dropout(Dropout::Zero),
+        (9, 2) if matches!(target, Target::Output(_)) => Effect::Dropout(Dropout::Nan),
+        (10, n) if n > 0 && (n as usize) < DELAY_LINE => Effect::Delay(n),
+        (9 | 10, _) | (_, 1..) => return Err(Reason::BadMode),
+        (1, _) => Effect::Replace(v),
+        (2, _) => Effect::Add(v),
+        (3, _) => Effect::Multiply(v),
+        (4, _) => Effect::StuckAt(v),
+        (5, _) => Effect::StuckLast,
+        (6, _) => Effect::Offset(v),
+        (7, _) => Effect::Gain(v),
+        (8, _) => Effect::Noise {
             std_dev: v,
             seed: spec.seed,
         },
-        8 => return Err(Reason::BadValue),
-        9 => {
-            unused(v)?;
-            match (spec.mode, target) {
-                (0, _) => Effect::Dropout(Dropout::Hold),
-                (1, _) => Effect::Dropout(Dropout::Zero),
-                (2, Target::Output(_)) => Effect::Dropout(Dropout::Nan),
-                _ => return Err(Reason::BadMode),
-            }
-        }
-        10 => {
-            unused(v)?;
-            if spec.mode == 0 || spec.mode as usize >= DELAY_LINE {
-                return Err(Reason::BadMode);
-            }
-            Effect::Delay(spec.mode)
-        }
-        11 => Effect::Quantize(positive(v)?),
-        12 => Effect::RateLimit(positive(v)?),
-        _ => return Err(Reason::BadEffect),
+        (11, _) => Effect::Quantize(v),
+        _ => Effect::RateLimit(v),
     };
-    if !uses_seed && spec.seed != 0 {
-        return Err(Reason::BadSeed);
-    }
-    if !uses_mode && spec.mode != 0 {
-        return Err(Reason::BadMode);
-    }
-    let (activation, on) = match spec.activation {
-        ACTIVATION_WINDOW => {
-            if !(spec.start.is_finite() && spec.end > spec.start) {
-                return Err(Reason::BadWindow);
-            }
-            if spec.on != 0 {
-                return Err(Reason::BadOn);
-            }
-            (Activation::window(spec.start, spec.end), false)
+    let on = match (manual, spec.on) {
+        (false, 0) => false,
+        (true, 0 | 1) => spec.on == 1,
+        _ => return Err(Reason::BadOn),
+    };
+    let activation = if manual {
+        if spec.start != 0.0 || spec.end != 0.0 {
+            return Err(Reason::BadWindow);
         }
-        ACTIVATION_MANUAL => {
-            if spec.start != 0.0 || spec.end != 0.0 {
-                return Err(Reason::BadWindow);
-            }
-            match spec.on {
-                0 | 1 => (Activation::Manual, spec.on == 1),
-                _ => return Err(Reason::BadOn),
-            }
+        Activation::Manual
+    } else {
+        if !(spec.start.is_finite() && spec.end > spec.start) {
+            return Err(Reason::BadWindow);
         }
-        _ => return Err(Reason::BadActivation),
+        Activation::window(spec.start, spec.end)
     };
     let signal = Signal::new(target, effect, activation);
     // The core's own check agrees with the rules above; map it anyway.
@@ -665,9 +640,11 @@ mod tests {
             ..good
         };
         assert_eq!(decode(&manual).map(|_| ()), Err(Reason::BadOn));
+        // A valid `on` (36) lets `start` (40) decide.
         assert_eq!(
             decode(&SignalSpec {
                 start: 1.0,
+                on: 1,
                 ..manual
             })
             .map(|_| ()),
@@ -677,6 +654,81 @@ mod tests {
             assert_eq!(Reason::from_code(r.code()), Some(r));
         }
         assert_eq!(Reason::from_code(0), None);
+    }
+
+    #[test]
+    fn the_first_bad_field_in_wire_order_decides() {
+        let good = wheel("offset", 2.0);
+        let nan = f64::NAN;
+        let cases = [
+            // target_kind/target_index (0, 4) before effect (8)
+            (
+                SignalSpec {
+                    target_index: 0,
+                    effect: 0,
+                    ..good
+                },
+                Reason::BadTarget,
+            ),
+            // effect (8) before activation (12)
+            (
+                SignalSpec {
+                    effect: 13,
+                    activation: 0,
+                    ..good
+                },
+                Reason::BadEffect,
+            ),
+            // activation (12) before value (16)
+            (
+                SignalSpec {
+                    activation: 0,
+                    value: nan,
+                    ..good
+                },
+                Reason::BadActivation,
+            ),
+            // value (16) before seed (24)
+            (
+                SignalSpec {
+                    value: nan,
+                    seed: 1,
+                    ..good
+                },
+                Reason::BadValue,
+            ),
+            // seed (24) before mode (32)
+            (
+                SignalSpec {
+                    seed: 1,
+                    mode: 7,
+                    ..wheel("dropout", 0.0)
+                },
+                Reason::BadSeed,
+            ),
+            // mode (32) before on (36)
+            (
+                SignalSpec {
+                    mode: 1,
+                    on: 1,
+                    ..good
+                },
+                Reason::BadMode,
+            ),
+            // on (36) before start/end (40, 48)
+            (
+                SignalSpec {
+                    on: 1,
+                    start: 3.0,
+                    end: 3.0,
+                    ..good
+                },
+                Reason::BadOn,
+            ),
+        ];
+        for (spec, why) in cases {
+            assert_eq!(decode(&spec).map(|_| ()), Err(why), "{spec:?}");
+        }
     }
 
     #[test]
