@@ -12,7 +12,6 @@ use crate::ipc::services::{self, InputSubscriber, IpcNode, Names};
 use crate::rt::clock::now_ns;
 use crate::server::SignalChange;
 use anyhow::Result;
-use halfcar_core::record::ROW_LEN;
 use halfcar_core::{Input, Outputs, NQ, NS, NU, N_CHANNELS};
 use halfcar_sim::recording::{
     json_str, Delivery, FlagBit, InputRecord, Item, LogClock, McapRecorder, StateRecord, Written,
@@ -79,61 +78,116 @@ pub const STATE_FLAGS: [FlagBit; 10] = [
 ];
 
 /// The recorded form of a sample: the row as the controller sees it (the
-/// faulted outputs, as `run --csv` writes it) and the true outputs.
+/// faulted outputs, as `run --csv` writes it) and the true outputs. Both
+/// structs are spelled out whole here, so a counter added to either does
+/// not compile until it is recorded (`layout::STATE_HEADER`).
 pub fn state_record(s: &StateSample) -> StateRecord {
+    let StateSample {
+        seq,
+        step: _,
+        time: _,
+        monotonic_ns,
+        q: _,
+        qd: _,
+        s: _,
+        input: _,
+        outputs: _,
+        flags,
+        reserved: _,
+        input_seq,
+        inputs_accepted,
+        inputs_rejected,
+        fail_safe_entries,
+        overruns,
+        step_errors,
+        inputs_lost,
+        inputs_out_of_order,
+        requests_served,
+        requests_rejected,
+        outputs_true,
+        signals_active,
+        signal_changes,
+    } = *s;
     StateRecord {
-        seq: s.seq,
-        monotonic_ns: s.monotonic_ns,
-        flags: s.flags,
-        input_seq: s.input_seq,
-        inputs_accepted: s.inputs_accepted,
-        inputs_rejected: s.inputs_rejected,
-        fail_safe_entries: s.fail_safe_entries,
-        overruns: s.overruns,
-        step_errors: s.step_errors,
-        inputs_lost: s.inputs_lost,
-        inputs_out_of_order: s.inputs_out_of_order,
-        requests_served: s.requests_served,
-        requests_rejected: s.requests_rejected,
-        signals_active: s.signals_active,
-        signal_changes: s.signal_changes,
+        seq,
+        monotonic_ns,
+        flags,
+        input_seq,
+        inputs_accepted,
+        inputs_rejected,
+        fail_safe_entries,
+        overruns,
+        step_errors,
+        inputs_lost,
+        inputs_out_of_order,
+        requests_served,
+        requests_rejected,
+        signals_active,
+        signal_changes,
         row: s.row(),
-        outputs_true: s.outputs_true,
+        outputs_true,
     }
 }
 
 /// The sample a record was made from (`monotonic_ns` as recorded).
 pub fn state_sample(r: &StateRecord) -> StateSample {
-    let row: &[f64; ROW_LEN] = &r.row;
-    let mut s = StateSample::ZERO;
-    s.seq = r.seq;
-    s.monotonic_ns = r.monotonic_ns;
-    s.flags = r.flags;
-    s.input_seq = r.input_seq;
-    s.inputs_accepted = r.inputs_accepted;
-    s.inputs_rejected = r.inputs_rejected;
-    s.fail_safe_entries = r.fail_safe_entries;
-    s.overruns = r.overruns;
-    s.step_errors = r.step_errors;
-    s.inputs_lost = r.inputs_lost;
-    s.inputs_out_of_order = r.inputs_out_of_order;
-    s.requests_served = r.requests_served;
-    s.requests_rejected = r.requests_rejected;
-    s.signals_active = r.signals_active;
-    s.signal_changes = r.signal_changes;
-    s.outputs_true = r.outputs_true;
-    s.outputs.copy_from_slice(&row[..N_CHANNELS]);
-    let mut at = N_CHANNELS;
-    s.q.copy_from_slice(&row[at..at + NQ]);
-    at += NQ;
-    s.qd.copy_from_slice(&row[at..at + NQ]);
-    at += NQ;
-    s.s.copy_from_slice(&row[at..at + NS]);
-    at += NS;
-    s.input.copy_from_slice(&row[at..at + NU]);
-    s.time = s.outputs[Outputs::channel_index("time").unwrap_or(0)];
-    s.step = s.outputs[Outputs::channel_index("step").unwrap_or(1)] as u64;
-    s
+    let StateRecord {
+        seq,
+        monotonic_ns,
+        flags,
+        input_seq,
+        inputs_accepted,
+        inputs_rejected,
+        fail_safe_entries,
+        overruns,
+        step_errors,
+        inputs_lost,
+        inputs_out_of_order,
+        requests_served,
+        requests_rejected,
+        signals_active,
+        signal_changes,
+        row,
+        outputs_true,
+    } = *r;
+    let mut at = 0;
+    let mut take = |n: usize| {
+        at += n;
+        &row[at - n..at]
+    };
+    let mut outputs = [0.0; N_CHANNELS];
+    outputs.copy_from_slice(take(N_CHANNELS));
+    let (mut q, mut qd, mut s, mut input) = ([0.0; NQ], [0.0; NQ], [0.0; NS], [0.0; NU]);
+    q.copy_from_slice(take(NQ));
+    qd.copy_from_slice(take(NQ));
+    s.copy_from_slice(take(NS));
+    input.copy_from_slice(take(NU));
+    StateSample {
+        seq,
+        step: outputs[Outputs::channel_index("step").unwrap_or(1)] as u64,
+        time: outputs[Outputs::channel_index("time").unwrap_or(0)],
+        monotonic_ns,
+        q,
+        qd,
+        s,
+        input,
+        outputs,
+        flags,
+        reserved: 0,
+        input_seq,
+        inputs_accepted,
+        inputs_rejected,
+        fail_safe_entries,
+        overruns,
+        step_errors,
+        inputs_lost,
+        inputs_out_of_order,
+        requests_served,
+        requests_rejected,
+        outputs_true,
+        signals_active,
+        signal_changes,
+    }
 }
 
 /// Events seen between two consecutive samples.

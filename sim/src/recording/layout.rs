@@ -115,8 +115,29 @@ pub const STATE_HEADER: [(&str, &str, &str, &str); 16] = [
     ),
 ];
 
-/// Bytes of the fields before the row.
-const HEADER_BYTES: usize = 15 * 8;
+/// Bytes of an IDL type of `STATE_HEADER` (`uint64`, `uint32`).
+const fn idl_bytes(ty: &str) -> usize {
+    match ty.as_bytes() {
+        b"uint64" => 8,
+        b"uint32" => 4,
+        _ => panic!("STATE_HEADER: a type other than uint64 or uint32"),
+    }
+}
+
+/// Bytes of the fields before the row, from `STATE_HEADER`.
+const HEADER_BYTES: usize = {
+    let mut bytes = 0;
+    let mut i = 0;
+    while i < STATE_HEADER.len() {
+        bytes += idl_bytes(STATE_HEADER[i].1);
+        i += 1;
+    }
+    assert!(bytes % 8 == 0, "STATE_HEADER: u32 fields come in pairs");
+    bytes
+};
+
+/// 64-bit words before the row (`flags` and `reserved` share one).
+const HEADER_WORDS: usize = HEADER_BYTES / 8;
 
 /// Bytes of one state message: header, counters, the record row (the
 /// outputs as the controller sees them) and the true outputs.
@@ -223,27 +244,51 @@ impl StateRecord {
         self.row[0]
     }
 
+    /// The counters as the message's words, in `STATE_HEADER` order (the
+    /// array's length ties the fields to that list at compile time).
+    fn words(&self) -> [u64; HEADER_WORDS] {
+        let StateRecord {
+            seq,
+            monotonic_ns,
+            flags,
+            input_seq,
+            inputs_accepted,
+            inputs_rejected,
+            fail_safe_entries,
+            overruns,
+            step_errors,
+            inputs_lost,
+            inputs_out_of_order,
+            requests_served,
+            requests_rejected,
+            signals_active,
+            signal_changes,
+            row: _,
+            outputs_true: _,
+        } = *self;
+        [
+            seq,
+            monotonic_ns,
+            flags as u64, // flags (low half) and reserved (high half, 0)
+            input_seq,
+            inputs_accepted,
+            inputs_rejected,
+            fail_safe_entries,
+            overruns,
+            step_errors,
+            inputs_lost,
+            inputs_out_of_order,
+            requests_served,
+            requests_rejected,
+            signals_active,
+            signal_changes,
+        ]
+    }
+
     /// The message bytes.
     pub fn encode(&self, out: &mut [u8; STATE_BYTES]) {
         out[..4].copy_from_slice(&CDR_LE);
-        let words = [
-            self.seq,
-            self.monotonic_ns,
-            self.flags as u64, // flags (low half) and reserved (high half, 0)
-            self.input_seq,
-            self.inputs_accepted,
-            self.inputs_rejected,
-            self.fail_safe_entries,
-            self.overruns,
-            self.step_errors,
-            self.inputs_lost,
-            self.inputs_out_of_order,
-            self.requests_served,
-            self.requests_rejected,
-            self.signals_active,
-            self.signal_changes,
-        ];
-        for (i, w) in words.iter().enumerate() {
+        for (i, w) in self.words().iter().enumerate() {
             out[4 + 8 * i..12 + 8 * i].copy_from_slice(&w.to_le_bytes());
         }
         let base = CDR_LE.len() + HEADER_BYTES;
@@ -257,30 +302,32 @@ impl StateRecord {
         if data.len() != STATE_BYTES || data[..4] != CDR_LE {
             return None;
         }
-        let word = |i: usize| u64::from_le_bytes(data[4 + 8 * i..12 + 8 * i].try_into().unwrap());
+        let words: [u64; HEADER_WORDS] = std::array::from_fn(|i| {
+            u64::from_le_bytes(data[4 + 8 * i..12 + 8 * i].try_into().unwrap())
+        });
+        let [seq, monotonic_ns, flags, input_seq, inputs_accepted, inputs_rejected, fail_safe_entries, overruns, step_errors, inputs_lost, inputs_out_of_order, requests_served, requests_rejected, signals_active, signal_changes] =
+            words;
         let base = CDR_LE.len() + HEADER_BYTES;
         let float =
             |i: usize| f64::from_le_bytes(data[base + 8 * i..base + 8 * i + 8].try_into().unwrap());
-        let row = std::array::from_fn(float);
-        let outputs_true = std::array::from_fn(|i| float(ROW_LEN + i));
         Some(StateRecord {
-            seq: word(0),
-            monotonic_ns: word(1),
-            flags: word(2) as u32,
-            input_seq: word(3),
-            inputs_accepted: word(4),
-            inputs_rejected: word(5),
-            fail_safe_entries: word(6),
-            overruns: word(7),
-            step_errors: word(8),
-            inputs_lost: word(9),
-            inputs_out_of_order: word(10),
-            requests_served: word(11),
-            requests_rejected: word(12),
-            signals_active: word(13),
-            signal_changes: word(14),
-            row,
-            outputs_true,
+            seq,
+            monotonic_ns,
+            flags: flags as u32,
+            input_seq,
+            inputs_accepted,
+            inputs_rejected,
+            fail_safe_entries,
+            overruns,
+            step_errors,
+            inputs_lost,
+            inputs_out_of_order,
+            requests_served,
+            requests_rejected,
+            signals_active,
+            signal_changes,
+            row: std::array::from_fn(float),
+            outputs_true: std::array::from_fn(|i| float(ROW_LEN + i)),
         })
     }
 }
@@ -333,9 +380,21 @@ pub fn column_names() -> Vec<String> {
         .collect()
 }
 
-/// Python `struct` format of a state message (the CDR header skipped).
+/// Python `struct` format of a state message (the CDR header skipped):
+/// the letters of `STATE_HEADER`'s types, runs of more than two counted.
 pub fn state_struct() -> String {
-    format!("<4xQQII12Q{}d", ROW_LEN + N_CHANNELS)
+    let letters: Vec<char> = STATE_HEADER
+        .iter()
+        .map(|f| if idl_bytes(f.1) == 8 { 'Q' } else { 'I' })
+        .collect();
+    let mut format = String::from("<4x");
+    for run in letters.chunk_by(|a, b| a == b) {
+        match run.len() {
+            1 | 2 => format.extend(run),
+            n => format.push_str(&format!("{n}{}", run[0])),
+        }
+    }
+    format + &format!("{}d", ROW_LEN + N_CHANNELS)
 }
 
 /// Python `struct` format of an input message.
