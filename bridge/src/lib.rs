@@ -7,10 +7,12 @@
 //! - `wire`: payload bytes, type checks and key expressions;
 //! - `zconfig`: the Zenoh session (explicit endpoints, no scouting);
 //! - `forward`: counters, rate limits, request-response carrying;
-//! - `serve`, `mirror`: the two roles; `status`: connected peers.
+//! - `serve`, `mirror`: the two roles, `role`: what they share;
+//!   `status`: connected peers.
 
 pub mod forward;
 pub mod mirror;
+pub mod role;
 pub mod serve;
 pub mod status;
 pub mod wire;

@@ -26,8 +26,8 @@ enum Role {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let (result, json) = match &cli.role {
-        Role::Serve(a) => (serve::serve(a), a.json),
-        Role::Mirror(a) => (mirror::mirror(a), a.json),
+        Role::Serve(a) => (serve::serve(a), a.role.json),
+        Role::Mirror(a) => (mirror::mirror(a), a.role.json),
     };
     match result {
         Ok(counts) => {

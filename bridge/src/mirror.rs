@@ -11,9 +11,9 @@
 //! | requests | iceoryx2 `<local>/input`, `<local>/step`, `<local>/control` | Zenoh put `<remote>/input`, queries `<remote>/step`, `<remote>/control` |
 
 use crate::forward::{self, Complaints, Counter, RequestCounts};
-use crate::serve::spawn;
+use crate::role::{express_publisher, finish, spawn, RoleArgs};
 use crate::wire::{self, Keys};
-use crate::zconfig::{Mode, ZenohArgs};
+use crate::zconfig::Mode;
 use anyhow::{anyhow, Result};
 use halfcar_hil::ipc::control::{ControlRequest, ControlResponse};
 use halfcar_hil::ipc::payload::{InputSample, StateSample, StepRequest};
@@ -25,7 +25,6 @@ use serde_json::json;
 use std::sync::mpsc::{sync_channel, Receiver, RecvTimeoutError, SyncSender, TrySendError};
 use std::sync::Arc;
 use std::time::Duration;
-use zenoh::qos::CongestionControl;
 use zenoh::Wait;
 
 /// States received from Zenoh and not yet published locally; more are
@@ -44,16 +43,7 @@ pub struct MirrorArgs {
     #[arg(long)]
     pub local_prefix: Option<String>,
     #[command(flatten)]
-    pub zenoh: ZenohArgs,
-    /// Give up on a lock-step or control request after this long [ms].
-    #[arg(long, default_value_t = 5000.0)]
-    pub step_timeout_ms: f64,
-    /// Status line (peers, counts) every this many ms on stderr; 0: none.
-    #[arg(long, default_value_t = 1000)]
-    pub status_ms: u64,
-    /// Print the final counts as JSON on stdout.
-    #[arg(long)]
-    pub json: bool,
+    pub role: RoleArgs,
 }
 
 #[derive(Debug, Default)]
@@ -84,16 +74,8 @@ pub fn mirror(args: &MirrorArgs) -> Result<serde_json::Value> {
     let remote = Names::new(&args.remote_prefix)?;
     let local = Names::new(args.local_prefix.as_deref().unwrap_or(&args.remote_prefix))?;
     let keys = Keys::new(&remote)?;
-    if !(args.step_timeout_ms.is_finite() && args.step_timeout_ms > 0.0) {
-        anyhow::bail!(
-            "--step-timeout-ms must be > 0, not {}",
-            args.step_timeout_ms
-        );
-    }
-    let step_timeout = Duration::from_secs_f64(args.step_timeout_ms / 1e3);
-    signals::install();
-    services::cleanup_dead_nodes()?;
-    let session = args.zenoh.open(Mode::Client)?;
+    let step_timeout = args.role.step_timeout()?;
+    let session = args.role.start(Mode::Client)?;
     let counts = Arc::new(Counts::default());
 
     let (state_tx, state_rx) = sync_channel::<zenoh::sample::Sample>(STATE_QUEUE);
@@ -107,14 +89,7 @@ pub fn mirror(args: &MirrorArgs) -> Result<serde_json::Value> {
         })
         .wait()
         .map_err(|e| anyhow!("cannot subscribe to Zenoh {}: {e}", keys.state))?;
-    let input_pub = session
-        .declare_publisher(keys.input.clone())
-        .encoding(wire::encoding::<InputSample>())
-        // Inputs are small and late ones are useless: never queue behind a slow link.
-        .congestion_control(CongestionControl::Drop)
-        .express(true)
-        .wait()
-        .map_err(|e| anyhow!("cannot declare Zenoh publisher {}: {e}", keys.input))?;
+    let input_pub = express_publisher::<InputSample>(&session, &keys.input)?;
 
     let (ready_tx, ready_rx) = sync_channel::<()>(2);
     let threads = vec![
@@ -142,23 +117,11 @@ pub fn mirror(args: &MirrorArgs) -> Result<serde_json::Value> {
     if ready {
         eprintln!(
             "halfcar-bridge: ready: remote `{}` (connect {:?}) offered locally as `{}`",
-            remote.prefix, args.zenoh.connect, local.prefix
+            remote.prefix, args.role.zenoh.connect, local.prefix
         );
-        crate::status::watch(&session, args.status_ms, || counts.json(), &threads);
+        crate::status::watch(&session, args.role.status_ms, || counts.json(), &threads);
     }
-    signals::request_stop();
-    let mut failure = None;
-    for t in threads {
-        if let Err(e) = t.join().map_err(|_| anyhow!("a bridge thread panicked"))? {
-            failure.get_or_insert(e);
-        }
-    }
-    drop(state_sub);
-    let _ = session.close().wait();
-    match failure {
-        Some(e) => Err(e),
-        None => Ok(counts.json()),
-    }
+    finish(threads, state_sub, session, || counts.json())
 }
 
 /// Remote states to the local state service, a wake-up for each.

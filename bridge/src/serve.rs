@@ -13,8 +13,9 @@
 
 use crate::forward::RequestCounts;
 use crate::forward::{requests_in, Counter, Pacing, Ring};
+use crate::role::{express_publisher, finish, spawn, RoleArgs};
 use crate::wire::{self, Keys};
-use crate::zconfig::{Mode, ZenohArgs};
+use crate::zconfig::Mode;
 use anyhow::{anyhow, Result};
 use halfcar_hil::ipc::control::{ControlRequest, ControlResponse};
 use halfcar_hil::ipc::payload::{InputSample, StateSample, StepRequest};
@@ -25,7 +26,6 @@ use serde_json::json;
 use std::sync::mpsc::{sync_channel, Receiver, TrySendError};
 use std::sync::Arc;
 use std::time::Duration;
-use zenoh::qos::CongestionControl;
 use zenoh::Wait;
 
 /// Inputs received from Zenoh and not yet handed to the model; more drop
@@ -44,7 +44,7 @@ pub struct ServeArgs {
     #[arg(long, default_value = services::DEFAULT_PREFIX)]
     pub service_prefix: String,
     #[command(flatten)]
-    pub zenoh: ZenohArgs,
+    pub role: RoleArgs,
     /// Forward at most this many states per second [Hz] (the newest one
     /// each time), for slow links; default: every state.
     #[arg(long, value_name = "HZ")]
@@ -53,15 +53,6 @@ pub struct ServeArgs {
     /// faster inputs are dropped (the newest wins) and counted.
     #[arg(long, value_name = "HZ", default_value_t = 2000.0)]
     pub input_max_rate: f64,
-    /// Give up on a lock-step or control request the model has not answered after this long [ms].
-    #[arg(long, default_value_t = 5000.0)]
-    pub step_timeout_ms: f64,
-    /// Status line (peers, counts) every this many ms on stderr; 0: none.
-    #[arg(long, default_value_t = 1000)]
-    pub status_ms: u64,
-    /// Print the final counts as JSON on stdout.
-    #[arg(long)]
-    pub json: bool,
 }
 
 /// What a `serve` did, shared by its threads.
@@ -101,19 +92,8 @@ pub fn serve(args: &ServeArgs) -> Result<serde_json::Value> {
         None => Pacing::Every,
     };
     let input_pacing = Pacing::max_rate(args.input_max_rate, "--input-max-rate")?;
-    if !(args.step_timeout_ms.is_finite() && args.step_timeout_ms > 0.0) {
-        anyhow::bail!(
-            "--step-timeout-ms must be > 0, not {}",
-            args.step_timeout_ms
-        );
-    }
-    let step_timeout = (args.step_timeout_ms * 1e6) as u64;
-    signals::install();
-    let cleaned = services::cleanup_dead_nodes()?;
-    if cleaned > 0 {
-        eprintln!("halfcar-bridge: cleaned up {cleaned} dead iceoryx2 node(s)");
-    }
-    let session = args.zenoh.open(Mode::Peer)?;
+    let step_timeout = args.role.step_timeout()?.as_nanos() as u64;
+    let session = args.role.start(Mode::Peer)?;
     let counts = Arc::new(Counts::default());
 
     // Zenoh hands received inputs and queries to bounded queues; each is
@@ -146,14 +126,7 @@ pub fn serve(args: &ServeArgs) -> Result<serde_json::Value> {
     let (step_queryable, step_rx) = queue_queries(&session, &keys.step, &counts, |c| &c.steps)?;
     let (control_queryable, control_rx) =
         queue_queries(&session, &keys.control, &counts, |c| &c.control)?;
-    let state_pub = session
-        .declare_publisher(keys.state.clone())
-        .encoding(wire::encoding::<StateSample>())
-        // A slow link drops states instead of holding the bridge back.
-        .congestion_control(CongestionControl::Drop)
-        .express(true)
-        .wait()
-        .map_err(|e| anyhow!("cannot declare Zenoh publisher {}: {e}", keys.state))?;
+    let state_pub = express_publisher::<StateSample>(&session, &keys.state)?;
 
     let threads = vec![
         spawn("state", {
@@ -209,44 +182,16 @@ pub fn serve(args: &ServeArgs) -> Result<serde_json::Value> {
     eprintln!(
         "halfcar-bridge: serving `{}` on Zenoh (listen {:?}, connect {:?})",
         names.prefix,
-        if args.zenoh.listen.is_empty() {
+        if args.role.zenoh.listen.is_empty() {
             vec![crate::zconfig::DEFAULT_LISTEN.to_string()]
         } else {
-            args.zenoh.listen.clone()
+            args.role.zenoh.listen.clone()
         },
-        args.zenoh.connect
+        args.role.zenoh.connect
     );
-    crate::status::watch(&session, args.status_ms, || counts.json(), &threads);
-    signals::request_stop();
-    let mut failure = None;
-    for t in threads {
-        if let Err(e) = t.join().map_err(|_| anyhow!("a bridge thread panicked"))? {
-            failure.get_or_insert(e);
-        }
-    }
-    drop((input_sub, step_queryable, control_queryable));
-    let _ = session.close().wait();
-    match failure {
-        Some(e) => Err(e),
-        None => Ok(counts.json()),
-    }
-}
-
-pub(crate) fn spawn(
-    name: &'static str,
-    f: impl FnOnce() -> Result<()> + Send + 'static,
-) -> std::thread::JoinHandle<Result<()>> {
-    std::thread::Builder::new()
-        .name(format!("bridge-{name}"))
-        .spawn(move || {
-            let r = f();
-            if let Err(e) = &r {
-                eprintln!("halfcar-bridge: {name} thread: {e:#}");
-                signals::request_stop();
-            }
-            r
-        })
-        .expect("spawn a bridge thread")
+    crate::status::watch(&session, args.role.status_ms, || counts.json(), &threads);
+    let declared = (input_sub, step_queryable, control_queryable);
+    finish(threads, declared, session, || counts.json())
 }
 
 /// Model states to Zenoh: wait on the wake-up event, forward what the pacing allows.
