@@ -5,59 +5,20 @@
 //! run bit for bit, and every way a controller can fail the run.
 
 use halfcar_suite::csvfile::columns;
-use halfcar_suite::{halfcar, temp_dir};
+use halfcar_suite::temp_dir;
+use halfcar_suite::testfiles::{self, check, example, measured, run_with_a_drive_event};
 use serde_json::Value;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
-fn root() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn example(name: &str) -> PathBuf {
-    root().join("examples/tests").join(name)
-}
-
 /// The traction-control example with `args`, as a `--controller` command.
 fn tc(args: &str) -> String {
-    format!(
-        "python3 {} {args}",
-        root().join("examples/python/traction_control.py").display()
-    )
+    testfiles::traction_control(args)
 }
 
-/// `halfcar test FILE --json` into a fresh folder, offline or with
-/// `controller` in lock-step (and `extra` options): exit code, the outcome,
-/// the folder.
+/// `halfcar test FILE --json`, offline or with `controller` in lock-step.
 fn run(file: &Path, controller: Option<&str>, extra: &[&str]) -> (Option<i32>, Value, PathBuf) {
-    let dir = temp_dir("lockstep");
-    let out = dir.to_str().unwrap();
-    let mut args = vec!["test", file.to_str().unwrap(), "--json", "--out", out];
-    if let Some(c) = controller {
-        args.extend(["--lock-step", "--controller", c]);
-    }
-    args.extend(extra);
-    let done = halfcar(&args);
-    let stdout = String::from_utf8_lossy(&done.stdout);
-    let outcomes: Value = serde_json::from_str(&stdout).unwrap_or_else(|e| {
-        panic!(
-            "not JSON ({e}): {stdout}\nstderr:\n{}",
-            String::from_utf8_lossy(&done.stderr)
-        )
-    });
-    (done.status.code(), outcomes[0].clone(), dir)
-}
-
-/// A check's measured value by name.
-fn measured(outcome: &Value, check: &str) -> f64 {
-    outcome["checks"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|c| c["name"] == check)
-        .unwrap_or_else(|| panic!("no check `{check}` in {outcome}"))["measured"]
-        .as_f64()
-        .unwrap_or_else(|| panic!("`{check}` has no value: {outcome}"))
+    testfiles::run("--lock-step", file, controller, extra)
 }
 
 /// Rear slip ratio per row, as the checks define it (true values).
@@ -198,16 +159,6 @@ fn traction_control_passes_the_mu_drop_that_fails_offline() {
         (carried..1.6 * carried).contains(&torque),
         "mean rear torque {torque} N·m, μ N r0 = {carried} N·m"
     );
-}
-
-/// A check's entry in the JSON outcome.
-fn check<'a>(outcome: &'a Value, name: &str) -> &'a Value {
-    outcome["checks"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|c| c["name"] == name)
-        .unwrap_or_else(|| panic!("no check `{name}` in {outcome}"))
 }
 
 #[test]
@@ -356,26 +307,8 @@ fn a_controller_that_never_connects_or_fails_is_an_error() {
 
 #[test]
 fn lock_step_refuses_what_the_controller_would_contradict() {
-    let dir = temp_dir("lockstep-refused");
-    let file = dir.join("drive.toml");
-    std::fs::write(
-        &file,
-        "duration = 1.0\n[drive]\nkind = \"constant\"\ntorque = [0.0, 100.0]\n\
-         [[event]]\nname = \"brake\"\nwhen = \"speed > 3\"\n\
-         drive = [[0.0, -100.0, -100.0]]\n",
-    )
-    .unwrap();
-    let done = halfcar(&[
-        "test",
-        file.to_str().unwrap(),
-        "--out",
-        dir.to_str().unwrap(),
-        "--lock-step",
-        "--controller",
-        "true",
-    ]);
-    assert_eq!(done.status.code(), Some(1));
-    let err = String::from_utf8_lossy(&done.stderr);
+    let (code, err) = run_with_a_drive_event("--lock-step");
+    assert_eq!(code, Some(1));
     for part in ["drive.toml", "event[0].drive", "brake", "no test was run"] {
         assert!(err.contains(part), "`{part}` missing: {err}");
     }

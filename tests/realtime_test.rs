@@ -12,53 +12,19 @@
 //! overrun is an error) is the subject of its own test.
 
 use halfcar_suite::csvfile::columns;
-use halfcar_suite::{halfcar, temp_dir};
+use halfcar_suite::temp_dir;
+use halfcar_suite::testfiles::{self, example, measured, run_with_a_drive_event};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 
-fn root() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-}
-
 /// The traction-control example in real-time mode with `args`.
 fn tc(args: &str) -> String {
-    format!(
-        "python3 {} --real-time {args}",
-        root().join("examples/python/traction_control.py").display()
-    )
+    testfiles::traction_control(&format!("--real-time {args}"))
 }
 
-/// `halfcar test FILE --json` into a fresh folder, offline (no
-/// `controller`) or `--real-time` with it, plus `extra`: exit code, the
-/// outcome, the folder.
+/// `halfcar test FILE --json`, offline or `--real-time` with `controller`.
 fn run(file: &Path, controller: Option<&str>, extra: &[&str]) -> (Option<i32>, Value, PathBuf) {
-    let dir = temp_dir("realtime");
-    let out = dir.to_str().unwrap();
-    let mut args = vec!["test", file.to_str().unwrap(), "--json", "--out", out];
-    if let Some(c) = controller {
-        args.extend(["--real-time", "--controller", c]);
-    }
-    args.extend(extra);
-    let done = halfcar(&args);
-    let stdout = String::from_utf8_lossy(&done.stdout);
-    let outcomes: Value = serde_json::from_str(&stdout).unwrap_or_else(|e| {
-        panic!(
-            "not JSON ({e}): {stdout}\nstderr:\n{}",
-            String::from_utf8_lossy(&done.stderr)
-        )
-    });
-    (done.status.code(), outcomes[0].clone(), dir)
-}
-
-fn measured(outcome: &Value, check: &str) -> f64 {
-    outcome["checks"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|c| c["name"] == check)
-        .unwrap_or_else(|| panic!("no check `{check}` in {outcome}"))["measured"]
-        .as_f64()
-        .unwrap_or_else(|| panic!("`{check}` has no value: {outcome}"))
+    testfiles::run("--real-time", file, controller, extra)
 }
 
 const PEAK: &str = "peak rear slip after the first 0.2 s";
@@ -71,7 +37,7 @@ const TOLERATED: &str = "1000";
     ignore = "needs python3 with the iceoryx2 package: bash .ci/setup.d/20-ipc.sh"
 )]
 fn a_real_time_traction_control_holds_the_launch_slip_that_spins_the_wheel_offline() {
-    let file = root().join("examples/tests/tc-launch.toml");
+    let file = example("tc-launch.toml");
     let (code, offline, _) = run(&file, None, &[]);
     assert_eq!(code, Some(1), "{offline}");
     let spun = measured(&offline, PEAK);
@@ -159,7 +125,7 @@ fn a_real_time_traction_control_holds_the_launch_slip_that_spins_the_wheel_offli
     ignore = "needs python3 with the iceoryx2 package: bash .ci/setup.d/20-ipc.sh"
 )]
 fn a_controller_that_stops_publishing_puts_the_model_in_fail_safe_an_error() {
-    let file = root().join("examples/tests/tc-launch.toml");
+    let file = example("tc-launch.toml");
     let quiet = format!("sh -c '{} --demand 600 --end 0.5; sleep 60'", tc(""));
     let (code, out, _) = run(
         &file,
@@ -212,7 +178,7 @@ fn an_overrun_is_an_error_by_default() {
 
 #[test]
 fn a_controller_that_never_speaks_is_an_error() {
-    let file = root().join("examples/tests/tc-launch.toml");
+    let file = example("tc-launch.toml");
     let (code, silent, _) = run(&file, Some("sleep 30"), &["--connect-timeout", "1"]);
     assert_eq!(code, Some(1), "{silent}");
     let why = silent["error"].as_str().unwrap();
@@ -225,26 +191,8 @@ fn a_controller_that_never_speaks_is_an_error() {
 
 #[test]
 fn real_time_refuses_events_that_act_on_the_run() {
-    let dir = temp_dir("realtime-refused");
-    let file = dir.join("drive.toml");
-    std::fs::write(
-        &file,
-        "duration = 1.0\n[drive]\nkind = \"constant\"\ntorque = [0.0, 100.0]\n\
-         [[event]]\nname = \"brake\"\nwhen = \"speed > 3\"\n\
-         drive = [[0.0, -100.0, -100.0]]\n",
-    )
-    .unwrap();
-    let done = halfcar(&[
-        "test",
-        file.to_str().unwrap(),
-        "--out",
-        dir.to_str().unwrap(),
-        "--real-time",
-        "--controller",
-        "true",
-    ]);
-    assert_eq!(done.status.code(), Some(1));
-    let err = String::from_utf8_lossy(&done.stderr);
+    let (code, err) = run_with_a_drive_event("--real-time");
+    assert_eq!(code, Some(1));
     for part in [
         "drive.toml",
         "event[0].drive",

@@ -1,7 +1,8 @@
 //! The one helper library of the integration tests in `tests/`: the
 //! `halfcar` binary and temporary folders (here), external tools and
 //! processes with time limits (`tools`), model and client processes with a
-//! watchdog (`procs`).
+//! watchdog (`procs`), `halfcar test` runs and their outcomes (`testfiles`),
+//! CSV columns (`csvfile`), network namespaces (`netns`).
 //!
 //! A test that needs a tool outside cargo is gated by a `cfg` that
 //! `build.rs` sets when the tool is there, e.g.
@@ -12,6 +13,7 @@
 pub mod csvfile;
 pub mod netns;
 pub mod procs;
+pub mod testfiles;
 pub mod tools;
 
 use std::path::PathBuf;
