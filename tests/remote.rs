@@ -38,6 +38,31 @@ fn serve(dog: &Watchdog, ns: Option<&str>, prefix: &str, listen: &str, extra: &[
     bridge
 }
 
+/// A model on a fresh prefix (`tag`) with `model_args` and its bridge
+/// listening on 127.0.0.1, port `port(n)`, with `bridge_args`: the
+/// prefix, the bridge's endpoint, the model, the bridge.
+fn served(
+    dog: &Watchdog,
+    tag: &str,
+    n: u32,
+    model_args: &[&str],
+    bridge_args: &[&str],
+) -> (String, String, Proc, Proc) {
+    let prefix = unique_prefix(tag);
+    let model = Proc::model(dog, &prefix, model_args);
+    let endpoint = format!("tcp/127.0.0.1:{}", port(n));
+    let bridge = serve(dog, None, &prefix, &endpoint, bridge_args);
+    (prefix, endpoint, model, bridge)
+}
+
+/// `halfcar client` of the model `prefix` through the bridge at
+/// `endpoint`, with `args` after.
+fn remote_client<'a>(prefix: &'a str, endpoint: &'a str, args: &[&'a str]) -> Vec<&'a str> {
+    let mut all = vec!["client", "--service-prefix", prefix, "--zenoh", endpoint];
+    all.extend_from_slice(args);
+    all
+}
+
 /// `halfcar-bridge mirror` of `remote` as local `local`, connected to `connect`.
 fn mirror(dog: &Watchdog, ns: Option<&str>, remote: &str, local: &str, connect: &str) -> Proc {
     let args = [
@@ -153,32 +178,24 @@ fn zenoh_client(endpoint: &str) -> zenoh::Session {
 #[test]
 fn a_remote_client_monitors_and_drives_through_the_bridge() {
     let dog = Watchdog::new("remote_monitor_drive", Duration::from_secs(90));
-    let prefix = unique_prefix("zmon");
-    let model = Proc::model(
+    let (prefix, endpoint, model, bridge) = served(
         &dog,
-        &prefix,
+        "zmon",
+        0,
         &["--json", "--quiet", "--input-timeout", "200"],
+        &[],
     );
-    let endpoint = format!("tcp/127.0.0.1:{}", port(0));
-    let bridge = serve(&dog, None, &prefix, &endpoint, &[]);
     let (_node, sub) = observe(&prefix);
     next_state(&sub, "the model to publish", |s| s.seq > 10);
 
     let monitor = Proc::halfcar(
         &dog,
         "remote monitor",
-        &[
-            "client",
-            "--service-prefix",
+        &remote_client(
             &prefix,
-            "--zenoh",
             &endpoint,
-            "--json",
-            "monitor",
-            "--count",
-            "300",
-            "--quiet",
-        ],
+            &["--json", "monitor", "--count", "300", "--quiet"],
+        ),
     );
     let summary = monitor.json(PATIENCE);
     assert_eq!(summary["received"], 300, "{summary}");
@@ -188,18 +205,11 @@ fn a_remote_client_monitors_and_drives_through_the_bridge() {
     let driver = Proc::halfcar(
         &dog,
         "remote drive",
-        &[
-            "client",
-            "--service-prefix",
+        &remote_client(
             &prefix,
-            "--zenoh",
             &endpoint,
-            "drive",
-            "--profile",
-            "0:0,150",
-            "--duration",
-            "60",
-        ],
+            &["drive", "--profile", "0:0,150", "--duration", "60"],
+        ),
     );
     next_state(&sub, "the remote torque in use", driving(150.0));
     driver.signal(15);
@@ -236,10 +246,8 @@ fn a_remote_client_monitors_and_drives_through_the_bridge() {
 fn remote_lock_step_is_bit_identical_to_simulate() {
     let dog = Watchdog::new("remote_lock_step", Duration::from_secs(90));
     let dir = halfcar_suite::temp_dir("zlockstep");
-    let prefix = unique_prefix("zlock");
-    let model = Proc::model(&dog, &prefix, &["--lock-step", "--json", "--quiet"]);
-    let endpoint = format!("tcp/127.0.0.1:{}", port(1));
-    let bridge = serve(&dog, None, &prefix, &endpoint, &[]);
+    let (prefix, endpoint, model, bridge) =
+        served(&dog, "zlock", 1, &["--lock-step", "--json", "--quiet"], &[]);
     let out = dir.display().to_string();
     let (ok, _, err) = Proc::halfcar(
         &dog,
@@ -256,22 +264,15 @@ fn remote_lock_step_is_bit_identical_to_simulate() {
     );
 
     let csv = dir.join("remote.csv");
+    let csv_arg = csv.display().to_string();
     let summary = Proc::halfcar(
         &dog,
         "remote lock-step",
-        &[
-            "client",
-            "--service-prefix",
+        &remote_client(
             &prefix,
-            "--zenoh",
             &endpoint,
-            "--json",
-            "lock-step",
-            "--steps",
-            "300",
-            "--csv",
-            &csv.display().to_string(),
-        ],
+            &["--json", "lock-step", "--steps", "300", "--csv", &csv_arg],
+        ),
     )
     .json(PATIENCE);
     assert_eq!(summary["steps"], 300, "{summary}");
@@ -296,14 +297,13 @@ fn remote_lock_step_is_bit_identical_to_simulate() {
 #[test]
 fn bad_payloads_are_refused_and_a_flood_is_rate_limited() {
     let dog = Watchdog::new("remote_flood", Duration::from_secs(90));
-    let prefix = unique_prefix("zflood");
-    let model = Proc::model(
+    let (prefix, endpoint, model, bridge) = served(
         &dog,
-        &prefix,
+        "zflood",
+        2,
         &["--json", "--quiet", "--input-timeout", "500"],
+        &["--input-max-rate", "500"],
     );
-    let endpoint = format!("tcp/127.0.0.1:{}", port(2));
-    let bridge = serve(&dog, None, &prefix, &endpoint, &["--input-max-rate", "500"]);
     let (_node, sub) = observe(&prefix);
     let before = next_state(&sub, "the model to publish", |s| s.seq > 10);
 
@@ -504,10 +504,7 @@ fn the_python_zenoh_client_reads_drives_and_steps() {
             .json(Duration::from_secs(30))
     };
 
-    let prefix = unique_prefix("zpy");
-    let model = Proc::model(&dog, &prefix, &["--json", "--quiet"]);
-    let endpoint = format!("tcp/127.0.0.1:{}", port(4));
-    let bridge = serve(&dog, None, &prefix, &endpoint, &[]);
+    let (prefix, endpoint, model, bridge) = served(&dog, "zpy", 4, &["--json", "--quiet"], &[]);
     let out = python(&[
         "--connect",
         &endpoint,
@@ -538,10 +535,13 @@ fn the_python_zenoh_client_reads_drives_and_steps() {
     model.signal(15);
     assert!(model.json(PATIENCE)["inputs_accepted"].as_u64().unwrap() > 0);
 
-    let prefix = unique_prefix("zpylock");
-    let model = Proc::model(&dog, &prefix, &["--lock-step", "--json", "--quiet"]);
-    let endpoint = format!("tcp/127.0.0.1:{}", port(5));
-    let bridge = serve(&dog, None, &prefix, &endpoint, &[]);
+    let (prefix, endpoint, model, bridge) = served(
+        &dog,
+        "zpylock",
+        5,
+        &["--lock-step", "--json", "--quiet"],
+        &[],
+    );
     let out = python(&[
         "--connect",
         &endpoint,
@@ -563,22 +563,11 @@ fn the_python_zenoh_client_reads_drives_and_steps() {
 #[test]
 fn faults_are_set_and_cleared_through_the_bridge() {
     let dog = Watchdog::new("remote_control", Duration::from_secs(90));
-    let prefix = unique_prefix("zctl");
-    let model = Proc::model(&dog, &prefix, &["--json", "--quiet"]);
-    let endpoint = format!("tcp/127.0.0.1:{}", port(6));
-    let bridge = serve(&dog, None, &prefix, &endpoint, &[]);
+    let (prefix, endpoint, model, bridge) = served(&dog, "zctl", 6, &["--json", "--quiet"], &[]);
     let (_node, sub) = observe(&prefix);
     next_state(&sub, "the model to publish", |s| s.seq > 10);
     let fault = |args: &[&str]| {
-        let mut all = vec![
-            "client",
-            "--service-prefix",
-            &prefix,
-            "--zenoh",
-            &endpoint,
-            "--json",
-            "fault",
-        ];
+        let mut all = remote_client(&prefix, &endpoint, &["--json", "fault"]);
         all.extend_from_slice(args);
         halfcar_suite::halfcar(&all)
     };
