@@ -166,6 +166,36 @@ fn traction_control_passes_the_mu_drop_that_fails_offline() {
     not(has_py_iceoryx2),
     ignore = "needs python3 with the iceoryx2 package: bash .ci/setup.d/20-ipc.sh"
 )]
+fn traction_control_integrates_model_time_so_half_the_step_is_the_same_controller() {
+    // tc-launch at half the step, the ECU every 2 steps: the same 1 ms
+    // ECU in model time. An integral that took each period as 1 ms per
+    // step would double k_i here (peak slip 0.17 instead of 0.23).
+    let dir = temp_dir("lockstep-half-step");
+    let file = dir.join("tc-launch-half-step.toml");
+    let launch = std::fs::read_to_string(example("tc-launch.toml")).unwrap();
+    let half = launch.replacen("\n[drive]", "\ndt = 0.0005\n\n[drive]", 1);
+    assert_ne!(half, launch);
+    std::fs::write(&file, half).unwrap();
+    let (code, at_1ms, _) = run(&example("tc-launch.toml"), Some(&tc("--demand 600")), &[]);
+    assert_eq!(code, Some(0), "{at_1ms}");
+    let (code, at_half, half_dir) = run(&file, Some(&tc("--demand 600 --period 2")), &[]);
+    assert_eq!(code, Some(0), "{at_half}");
+    let rows = columns(&half_dir.join("tc-launch-half-step.csv"))["time"].len();
+    assert_eq!(rows, 6001, "6000 steps of 0.5 ms and the start");
+    for (check, tolerance) in [(PEAK, 0.02), ("speed at the end", 0.001)] {
+        let (a, b) = (measured(&at_1ms, check), measured(&at_half, check));
+        assert!(
+            (a - b).abs() <= tolerance * a,
+            "{check}: {a} at 1 ms, {b} at 0.5 ms"
+        );
+    }
+}
+
+#[test]
+#[cfg_attr(
+    not(has_py_iceoryx2),
+    ignore = "needs python3 with the iceoryx2 package: bash .ci/setup.d/20-ipc.sh"
+)]
 fn a_rear_wheel_speed_dropout_blinds_the_controller_and_the_verdict_says_by_how_much() {
     let controller = tc("--demand 600");
     let (code, outcome, dir) = run(

@@ -166,7 +166,7 @@ fn an_overrun_is_an_error_by_default() {
          min = 0.0\n",
     )
     .unwrap();
-    let (code, out, _) = run(&file, Some(&tc("--demand 100 --dt 0.00001")), &[]);
+    let (code, out, _) = run(&file, Some(&tc("--demand 100")), &[]);
     assert_eq!(code, Some(1), "{out}");
     let why = out["error"].as_str().unwrap();
     assert!(

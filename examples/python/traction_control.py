@@ -15,14 +15,17 @@ target:
     cut += ki * e * dt,  held in [0, demand]    (integral, no wind-up)
     T_R = clamp(demand - cut - kp * max(e, 0), 0, demand)
 
+with `dt` the model time since the sample the controller read before (0
+at the first): the integral is one of model time, so a test's step or
+`--period` changes the sampling, not the gains.
+
 Each request asks the model for `--period` steps with that torque (the
 ECU's period), then reads the answer. The model stops at the test's end
 and answers with FLAG_STOPPING; the controller then exits 0.
 
 With `--real-time` it is a client of the clocked model instead: it reads
 the newest sample of `<prefix>/state` (polling every 0.2 ms), computes the
-torque for it (with `dt` the model time since the sample it used before)
-and publishes it on `<prefix>/input`; the model applies the newest input
+torque for it and publishes it on `<prefix>/input`; the model applies the newest input
 at the start of each period, so the torque acts up to a period (or a poll)
 late. It exits 0 when a sample carries FLAG_STOPPING.
 
@@ -68,18 +71,26 @@ CH_WHEEL_SPEED_F, CH_WHEEL_SPEED_R = (CHANNELS.index(n) for n in ("wheel_speed_F
 
 
 class TractionControl:
-    """The PI slip controller; `torque(w_F, w_R, dt)` is one ECU period."""
+    """The PI slip controller; `read(time, w_F, w_R)` is one ECU period."""
 
     def __init__(self, demand, target, kp, ki, w_min):
         self.demand, self.target, self.kp, self.ki, self.w_min = demand, target, kp, ki, w_min
         self.cut = 0.0  # integral part of the cut [N·m]
+        self.last_time = None  # model time of the sample read before [s]
+
+    def read(self, time, w_f, w_r):
+        """Rear torque [N·m] for the sample at model `time` [s]: the error
+        integrated over the model time since the sample before."""
+        dt = 0.0 if self.last_time is None else time - self.last_time
+        self.last_time = time
+        return self.torque(w_f, w_r, dt)
 
     def slip(self, w_f, w_r):
         """Rear slip ratio from the wheel-speed sensors [rad/s]."""
         return (w_r - w_f) / max(w_f, self.w_min)
 
     def torque(self, w_f, w_r, dt):
-        """Rear torque [N·m] for the next period of `dt` seconds."""
+        """Rear torque [N·m] after `dt` seconds more of the error."""
         slip = self.slip(w_f, w_r)
         if slip != slip:  # NaN: a dead sensor; fail safe with no drive
             return 0.0
@@ -150,10 +161,9 @@ def run_real_time(node, args, ecu):
             status = 2
             last = newest
             break
-        dt = newest.time - last.time if last is not None else args.dt
         last = newest
         w_f, w_r = newest.outputs[CH_WHEEL_SPEED_F], newest.outputs[CH_WHEEL_SPEED_R]
-        torque = ecu.torque(w_f, w_r, dt)
+        torque = ecu.read(newest.time, w_f, w_r)
         lowest = min(lowest, torque)
         peak_slip = max(peak_slip, ecu.slip(w_f, w_r))
         seq += 1
@@ -173,7 +183,6 @@ def main() -> int:
     ap.add_argument("--w-min", type=float, default=5.0,
                     help="front wheel speed below which slip is taken over this [rad/s]")
     ap.add_argument("--period", type=int, default=1, help="model steps per ECU period (1-10000)")
-    ap.add_argument("--dt", type=float, default=0.001, help="model step [s] (the scenario's)")
     ap.add_argument("--end", type=float, help="stop after this model time [s] (default: the model's stop)")
     ap.add_argument("--timeout", type=float, default=10.0, help="longest wait for the model [s]")
     ap.add_argument("--real-time", action="store_true",
@@ -200,7 +209,7 @@ def main() -> int:
     seq, torque, lowest, peak_slip, status = 0, args.demand, args.demand, 0.0, 0
     while not state.flags & FLAG_STOPPING and (args.end is None or state.time < args.end - 1e-9):
         w_f, w_r = state.outputs[CH_WHEEL_SPEED_F], state.outputs[CH_WHEEL_SPEED_R]
-        torque = ecu.torque(w_f, w_r, args.period * args.dt)
+        torque = ecu.read(state.time, w_f, w_r)
         lowest = min(lowest, torque)
         peak_slip = max(peak_slip, ecu.slip(w_f, w_r))
         seq += 1
