@@ -63,7 +63,7 @@ fn simulate_recording_reads_back_equal_to_its_csv() {
     let mut i = 0;
     let (n, truncated) = read_states(&mcap, |m| {
         let row = &rows[i];
-        assert_eq!(m.state.seq, i as u64 + 1);
+        assert_eq!(m.state.seq(), i as u64 + 1);
         assert_eq!(row.len(), m.state.row.len());
         for (a, b) in row.iter().zip(&m.state.row) {
             assert_eq!(a.to_bits(), b.to_bits(), "row {i}");
@@ -222,18 +222,20 @@ fn a_recording_with_signals_holds_the_active_set_the_true_outputs_and_their_even
         let s = &m.state;
         let (seen, truth) = (s.row[pitch_rate], s.outputs_true[pitch_rate]);
         let t = s.time();
+        let signals_active = s.get("signals_active").unwrap();
+        let flags = s.get("flags").unwrap() as u32;
         // Away from the switch-on instant by two periods either way.
         if t < 0.498 {
             assert_eq!(
-                (s.signals_active, s.flags & FLAG_SIGNAL_ACTIVE),
+                (signals_active, flags & FLAG_SIGNAL_ACTIVE),
                 (0, 0),
                 "t {t}"
             );
             assert_eq!(seen.to_bits(), truth.to_bits(), "t {t}: no fault yet");
             clean += 1;
         } else if t > 0.502 {
-            assert_eq!(s.signals_active, 1, "t {t}: slot 0 active");
-            assert_ne!(s.flags & FLAG_SIGNAL_ACTIVE, 0, "t {t}");
+            assert_eq!(signals_active, 1, "t {t}: slot 0 active");
+            assert_ne!(flags & FLAG_SIGNAL_ACTIVE, 0, "t {t}");
             assert!(
                 (seen - truth - 0.02).abs() < 1e-12,
                 "t {t}: the recorded gyro reads {seen}, the truth is {truth}"

@@ -152,7 +152,7 @@ fn record_records_a_running_model_from_outside() {
     let mut n = 0;
     let (count, truncated) = halfcar_sim::recording::read_states(&mcap, |s| {
         n += 1;
-        assert_eq!(s.state.seq, first + n - 1);
+        assert_eq!(s.state.seq(), first + n - 1);
         Ok(true)
     })
     .unwrap();

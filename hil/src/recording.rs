@@ -12,7 +12,9 @@ use crate::ipc::services::{self, InputSubscriber, IpcNode, Names};
 use crate::rt::clock::now_ns;
 use crate::server::SignalChange;
 use anyhow::Result;
+use halfcar_core::record::ROW_LEN;
 use halfcar_core::{Input, Outputs, NQ, NS, NU, N_CHANNELS};
+use halfcar_sim::recording::layout::HEADER_WORDS;
 use halfcar_sim::recording::{
     json_str, Delivery, FlagBit, InputRecord, Item, LogClock, McapRecorder, StateRecord, Written,
 };
@@ -77,117 +79,85 @@ pub const STATE_FLAGS: [FlagBit; 10] = [
     },
 ];
 
+/// The fields of a sample that its record keeps besides the row and the
+/// true outputs, by their names in `layout::STATE_HEADER` (a test checks
+/// that these are exactly its fields).
+fn header_fields(s: &mut StateSample) -> [(&'static str, HeaderField<'_>); 16] {
+    use HeaderField::{Narrow, Wide};
+    [
+        ("seq", Wide(&mut s.seq)),
+        ("monotonic_ns", Wide(&mut s.monotonic_ns)),
+        ("flags", Narrow(&mut s.flags)),
+        ("reserved", Narrow(&mut s.reserved)),
+        ("input_seq", Wide(&mut s.input_seq)),
+        ("inputs_accepted", Wide(&mut s.inputs_accepted)),
+        ("inputs_rejected", Wide(&mut s.inputs_rejected)),
+        ("fail_safe_entries", Wide(&mut s.fail_safe_entries)),
+        ("overruns", Wide(&mut s.overruns)),
+        ("step_errors", Wide(&mut s.step_errors)),
+        ("inputs_lost", Wide(&mut s.inputs_lost)),
+        ("inputs_out_of_order", Wide(&mut s.inputs_out_of_order)),
+        ("requests_served", Wide(&mut s.requests_served)),
+        ("requests_rejected", Wide(&mut s.requests_rejected)),
+        ("signals_active", Wide(&mut s.signals_active)),
+        ("signal_changes", Wide(&mut s.signal_changes)),
+    ]
+}
+
+/// A `u64` or `u32` field of a sample.
+enum HeaderField<'a> {
+    Wide(&'a mut u64),
+    Narrow(&'a mut u32),
+}
+
+// Every byte of a sample is in the header (`header_fields`), the model
+// part (step, time, q, q̇, s, input, outputs: the row) or the true
+// outputs: a field added to `StateSample` fails here until it is recorded.
+const _: () = assert!(
+    std::mem::size_of::<StateSample>()
+        == 8 * HEADER_WORDS + 8 * (2 + 2 * NQ + NS + NU + 2 * N_CHANNELS)
+);
+
 /// The recorded form of a sample: the row as the controller sees it (the
-/// faulted outputs, as `run --csv` writes it) and the true outputs. Both
-/// structs are spelled out whole here, so a counter added to either does
-/// not compile until it is recorded (`layout::STATE_HEADER`).
+/// faulted outputs, as `run --csv` writes it) and the true outputs.
 pub fn state_record(s: &StateSample) -> StateRecord {
-    let StateSample {
-        seq,
-        step: _,
-        time: _,
-        monotonic_ns,
-        q: _,
-        qd: _,
-        s: _,
-        input: _,
-        outputs: _,
-        flags,
-        reserved: _,
-        input_seq,
-        inputs_accepted,
-        inputs_rejected,
-        fail_safe_entries,
-        overruns,
-        step_errors,
-        inputs_lost,
-        inputs_out_of_order,
-        requests_served,
-        requests_rejected,
-        outputs_true,
-        signals_active,
-        signal_changes,
-    } = *s;
-    StateRecord {
-        seq,
-        monotonic_ns,
-        flags,
-        input_seq,
-        inputs_accepted,
-        inputs_rejected,
-        fail_safe_entries,
-        overruns,
-        step_errors,
-        inputs_lost,
-        inputs_out_of_order,
-        requests_served,
-        requests_rejected,
-        signals_active,
-        signal_changes,
-        row: s.row(),
-        outputs_true,
+    let mut r = StateRecord::offline(s.seq, s.row());
+    r.outputs_true = s.outputs_true;
+    let mut sample = *s;
+    for (name, field) in header_fields(&mut sample) {
+        let value = match field {
+            HeaderField::Wide(v) => *v,
+            HeaderField::Narrow(v) => *v as u64,
+        };
+        r.set(name, value);
     }
+    r
 }
 
 /// The sample a record was made from (`monotonic_ns` as recorded).
 pub fn state_sample(r: &StateRecord) -> StateSample {
-    let StateRecord {
-        seq,
-        monotonic_ns,
-        flags,
-        input_seq,
-        inputs_accepted,
-        inputs_rejected,
-        fail_safe_entries,
-        overruns,
-        step_errors,
-        inputs_lost,
-        inputs_out_of_order,
-        requests_served,
-        requests_rejected,
-        signals_active,
-        signal_changes,
-        row,
-        outputs_true,
-    } = *r;
-    let mut at = 0;
-    let mut take = |n: usize| {
-        at += n;
-        &row[at - n..at]
-    };
-    let mut outputs = [0.0; N_CHANNELS];
-    outputs.copy_from_slice(take(N_CHANNELS));
-    let (mut q, mut qd, mut s, mut input) = ([0.0; NQ], [0.0; NQ], [0.0; NS], [0.0; NU]);
-    q.copy_from_slice(take(NQ));
-    qd.copy_from_slice(take(NQ));
-    s.copy_from_slice(take(NS));
-    input.copy_from_slice(take(NU));
-    StateSample {
-        seq,
-        step: outputs[Outputs::channel_index("step").unwrap_or(1)] as u64,
-        time: outputs[Outputs::channel_index("time").unwrap_or(0)],
-        monotonic_ns,
-        q,
-        qd,
-        s,
-        input,
-        outputs,
-        flags,
-        reserved: 0,
-        input_seq,
-        inputs_accepted,
-        inputs_rejected,
-        fail_safe_entries,
-        overruns,
-        step_errors,
-        inputs_lost,
-        inputs_out_of_order,
-        requests_served,
-        requests_rejected,
-        outputs_true,
-        signals_active,
-        signal_changes,
+    let row: &[f64; ROW_LEN] = &r.row;
+    let mut s = StateSample::ZERO;
+    for (name, field) in header_fields(&mut s) {
+        let value = r.get(name).unwrap_or(0);
+        match field {
+            HeaderField::Wide(v) => *v = value,
+            HeaderField::Narrow(v) => *v = value as u32,
+        }
     }
+    s.outputs_true = r.outputs_true;
+    s.outputs.copy_from_slice(&row[..N_CHANNELS]);
+    let mut at = N_CHANNELS;
+    s.q.copy_from_slice(&row[at..at + NQ]);
+    at += NQ;
+    s.qd.copy_from_slice(&row[at..at + NQ]);
+    at += NQ;
+    s.s.copy_from_slice(&row[at..at + NS]);
+    at += NS;
+    s.input.copy_from_slice(&row[at..at + NU]);
+    s.time = s.outputs[Outputs::channel_index("time").unwrap_or(0)];
+    s.step = s.outputs[Outputs::channel_index("step").unwrap_or(1)] as u64;
+    s
 }
 
 /// Events seen between two consecutive samples.
@@ -477,6 +447,32 @@ mod tests {
         s.outputs_true[2] = 12.5;
         s.outputs[2] = 13.5;
         assert_eq!(state_sample(&state_record(&s)), s);
+    }
+
+    #[test]
+    fn each_field_is_recorded_under_its_state_header_name() {
+        let mut s = StateSample::ZERO;
+        let names: Vec<&str> = header_fields(&mut s).iter().map(|(n, _)| *n).collect();
+        let header: Vec<&str> = halfcar_sim::recording::layout::STATE_HEADER
+            .iter()
+            .map(|f| f.0)
+            .collect();
+        assert_eq!(names, header);
+        // Each field its own value, read back by name from the record.
+        (s.seq, s.monotonic_ns, s.flags, s.input_seq) = (1, 2, 3, 4);
+        (s.inputs_accepted, s.inputs_rejected, s.fail_safe_entries) = (5, 6, 7);
+        (s.overruns, s.step_errors, s.inputs_lost) = (8, 9, 10);
+        (
+            s.inputs_out_of_order,
+            s.requests_served,
+            s.requests_rejected,
+        ) = (11, 12, 13);
+        (s.signals_active, s.signal_changes) = (14, 15);
+        let r = state_record(&s);
+        let expected = [1, 2, 3, 0, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15];
+        for (name, value) in header.iter().zip(expected) {
+            assert_eq!(r.get(name), Some(value), "{name}");
+        }
     }
 
     #[test]

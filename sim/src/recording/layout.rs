@@ -137,7 +137,45 @@ const HEADER_BYTES: usize = {
 };
 
 /// 64-bit words before the row (`flags` and `reserved` share one).
-const HEADER_WORDS: usize = HEADER_BYTES / 8;
+pub const HEADER_WORDS: usize = HEADER_BYTES / 8;
+
+/// Where the field `name` of `STATE_HEADER` lies in the header words:
+/// the word and the bit it starts at (`flags` 0 and `reserved` 32 of one).
+pub const fn header_place(name: &str) -> Option<(usize, u32)> {
+    let mut offset = 0;
+    let mut i = 0;
+    while i < STATE_HEADER.len() {
+        if same(STATE_HEADER[i].0.as_bytes(), name.as_bytes()) {
+            return Some((offset / 8, 8 * (offset % 8) as u32));
+        }
+        offset += idl_bytes(STATE_HEADER[i].1);
+        i += 1;
+    }
+    None
+}
+
+/// `a == b`, in a `const fn`.
+const fn same(a: &[u8], b: &[u8]) -> bool {
+    if a.len() != b.len() {
+        return false;
+    }
+    let mut i = 0;
+    while i < a.len() {
+        if a[i] != b[i] {
+            return false;
+        }
+        i += 1;
+    }
+    true
+}
+
+/// The header word of a `uint64` field of `STATE_HEADER`, at compile time.
+const fn word_of(name: &str) -> usize {
+    match header_place(name) {
+        Some((word, 0)) => word,
+        _ => panic!("not a uint64 field of STATE_HEADER"),
+    }
+}
 
 /// Bytes of one state message: header, counters, the record row (the
 /// outputs as the controller sees them) and the true outputs.
@@ -187,27 +225,21 @@ pub const INPUT_FIELDS: [(&str, &str); 7] = [
     ("eta_dot_R", "m/s"),
 ];
 
+/// The field `name` of `STATE_HEADER` is a `uint64`.
+fn is_u64(name: &str) -> bool {
+    STATE_HEADER
+        .iter()
+        .any(|f| f.0 == name && idl_bytes(f.1) == 8)
+}
+
 /// One recorded state: the sample's counters (`STATE_HEADER`), the record
 /// row (`halfcar_core::record::COLUMNS` order: channels as the controller
 /// sees them, q, q̇, s, u) and the true channels (`Outputs::CHANNELS`
 /// order; equal to the row's where no override or fault acts).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StateRecord {
-    pub seq: u64,
-    pub monotonic_ns: u64,
-    pub flags: u32,
-    pub input_seq: u64,
-    pub inputs_accepted: u64,
-    pub inputs_rejected: u64,
-    pub fail_safe_entries: u64,
-    pub overruns: u64,
-    pub step_errors: u64,
-    pub inputs_lost: u64,
-    pub inputs_out_of_order: u64,
-    pub requests_served: u64,
-    pub requests_rejected: u64,
-    pub signals_active: u64,
-    pub signal_changes: u64,
+    /// The fields of `STATE_HEADER` as the message's words (`header_place`).
+    pub header: [u64; HEADER_WORDS],
     pub row: [f64; ROW_LEN],
     pub outputs_true: [f64; N_CHANNELS],
 }
@@ -216,27 +248,47 @@ impl StateRecord {
     /// A record of `row` alone (an offline run without signals: no
     /// counters, no clock, the true channels those of the row).
     pub fn offline(seq: u64, row: [f64; ROW_LEN]) -> StateRecord {
-        let mut outputs_true = [0.0; N_CHANNELS];
-        outputs_true.copy_from_slice(&row[..N_CHANNELS]);
-        StateRecord {
-            seq,
-            monotonic_ns: 0,
-            flags: 0,
-            input_seq: 0,
-            inputs_accepted: 0,
-            inputs_rejected: 0,
-            fail_safe_entries: 0,
-            overruns: 0,
-            step_errors: 0,
-            inputs_lost: 0,
-            inputs_out_of_order: 0,
-            requests_served: 0,
-            requests_rejected: 0,
-            signals_active: 0,
-            signal_changes: 0,
+        let mut r = StateRecord {
+            header: [0; HEADER_WORDS],
             row,
-            outputs_true,
+            outputs_true: [0.0; N_CHANNELS],
+        };
+        r.outputs_true.copy_from_slice(&row[..N_CHANNELS]);
+        r.set("seq", seq);
+        r
+    }
+
+    /// The header field `name` (`None`: not in `STATE_HEADER`).
+    pub fn get(&self, name: &str) -> Option<u64> {
+        let (word, bit) = header_place(name)?;
+        let value = self.header[word] >> bit;
+        Some(if is_u64(name) {
+            value
+        } else {
+            value & 0xffff_ffff
+        })
+    }
+
+    /// Set the header field `name` (a `u32` field takes the low 32 bits
+    /// of `value`); panics for a name not in `STATE_HEADER`.
+    pub fn set(&mut self, name: &str, value: u64) {
+        let (word, bit) = header_place(name).expect("a field of STATE_HEADER");
+        if is_u64(name) {
+            self.header[word] = value;
+        } else {
+            let mask = 0xffff_ffffu64 << bit;
+            self.header[word] = (self.header[word] & !mask) | ((value & 0xffff_ffff) << bit);
         }
+    }
+
+    /// Published samples since the model started (the `seq` field).
+    pub fn seq(&self) -> u64 {
+        self.header[const { word_of("seq") }]
+    }
+
+    /// `CLOCK_MONOTONIC` when the model wrote the sample [ns] (0 offline).
+    pub fn monotonic_ns(&self) -> u64 {
+        self.header[const { word_of("monotonic_ns") }]
     }
 
     /// Simulated time [s] (the `time` column).
@@ -244,51 +296,10 @@ impl StateRecord {
         self.row[0]
     }
 
-    /// The counters as the message's words, in `STATE_HEADER` order (the
-    /// array's length ties the fields to that list at compile time).
-    fn words(&self) -> [u64; HEADER_WORDS] {
-        let StateRecord {
-            seq,
-            monotonic_ns,
-            flags,
-            input_seq,
-            inputs_accepted,
-            inputs_rejected,
-            fail_safe_entries,
-            overruns,
-            step_errors,
-            inputs_lost,
-            inputs_out_of_order,
-            requests_served,
-            requests_rejected,
-            signals_active,
-            signal_changes,
-            row: _,
-            outputs_true: _,
-        } = *self;
-        [
-            seq,
-            monotonic_ns,
-            flags as u64, // flags (low half) and reserved (high half, 0)
-            input_seq,
-            inputs_accepted,
-            inputs_rejected,
-            fail_safe_entries,
-            overruns,
-            step_errors,
-            inputs_lost,
-            inputs_out_of_order,
-            requests_served,
-            requests_rejected,
-            signals_active,
-            signal_changes,
-        ]
-    }
-
     /// The message bytes.
     pub fn encode(&self, out: &mut [u8; STATE_BYTES]) {
         out[..4].copy_from_slice(&CDR_LE);
-        for (i, w) in self.words().iter().enumerate() {
+        for (i, w) in self.header.iter().enumerate() {
             out[4 + 8 * i..12 + 8 * i].copy_from_slice(&w.to_le_bytes());
         }
         let base = CDR_LE.len() + HEADER_BYTES;
@@ -302,30 +313,12 @@ impl StateRecord {
         if data.len() != STATE_BYTES || data[..4] != CDR_LE {
             return None;
         }
-        let words: [u64; HEADER_WORDS] = std::array::from_fn(|i| {
-            u64::from_le_bytes(data[4 + 8 * i..12 + 8 * i].try_into().unwrap())
-        });
-        let [seq, monotonic_ns, flags, input_seq, inputs_accepted, inputs_rejected, fail_safe_entries, overruns, step_errors, inputs_lost, inputs_out_of_order, requests_served, requests_rejected, signals_active, signal_changes] =
-            words;
+        let word = |i: usize| u64::from_le_bytes(data[4 + 8 * i..12 + 8 * i].try_into().unwrap());
         let base = CDR_LE.len() + HEADER_BYTES;
         let float =
             |i: usize| f64::from_le_bytes(data[base + 8 * i..base + 8 * i + 8].try_into().unwrap());
         Some(StateRecord {
-            seq,
-            monotonic_ns,
-            flags: flags as u32,
-            input_seq,
-            inputs_accepted,
-            inputs_rejected,
-            fail_safe_entries,
-            overruns,
-            step_errors,
-            inputs_lost,
-            inputs_out_of_order,
-            requests_served,
-            requests_rejected,
-            signals_active,
-            signal_changes,
+            header: std::array::from_fn(word),
             row: std::array::from_fn(float),
             outputs_true: std::array::from_fn(|i| float(ROW_LEN + i)),
         })
@@ -580,25 +573,26 @@ mod tests {
             *v = (i as f64 + 0.1).powi(3) / 7.0;
         }
         row[3] = f64::MIN_POSITIVE / 3.0;
-        let r = StateRecord {
-            seq: 7,
-            monotonic_ns: u64::MAX - 1,
-            flags: 5,
-            input_seq: 9,
-            inputs_accepted: 10,
-            inputs_rejected: 11,
-            fail_safe_entries: 12,
-            overruns: 13,
-            step_errors: 14,
-            inputs_lost: 15,
-            inputs_out_of_order: 16,
-            requests_served: 17,
-            requests_rejected: 18,
-            signals_active: 1 << 63 | 5,
-            signal_changes: 20,
+        let mut r = StateRecord {
+            header: [0; HEADER_WORDS],
             row,
             outputs_true: std::array::from_fn(|i| -(i as f64) - 0.5),
         };
+        // Each field a value of its own, by name.
+        for (i, (name, _, _, _)) in STATE_HEADER.iter().enumerate() {
+            r.set(name, 7 + i as u64);
+        }
+        r.set("monotonic_ns", u64::MAX - 1);
+        r.set("signals_active", 1 << 63 | 5);
+        for (i, (name, _, _, _)) in STATE_HEADER.iter().enumerate() {
+            let expected = match *name {
+                "monotonic_ns" => u64::MAX - 1,
+                "signals_active" => 1 << 63 | 5,
+                _ => 7 + i as u64,
+            };
+            assert_eq!(r.get(name), Some(expected), "{name}");
+        }
+        assert_eq!(r.get("no_such_counter"), None);
         let mut buf = [0u8; STATE_BYTES];
         r.encode(&mut buf);
         let back = StateRecord::decode(&buf).unwrap();
@@ -610,10 +604,12 @@ mod tests {
             .all(|(a, b)| a.to_bits() == b.to_bits()));
         // Each counter at the offset docs/recording.md gives.
         let at = |offset: usize| u64::from_le_bytes(buf[offset..offset + 8].try_into().unwrap());
-        assert_eq!(at(36), 10, "inputs_accepted");
-        assert_eq!(at(76), 15, "inputs_lost");
+        assert_eq!(at(4), 7, "seq");
+        assert_eq!(at(20), 9 | 10 << 32, "flags, reserved");
+        assert_eq!(at(36), 12, "inputs_accepted");
+        assert_eq!(at(76), 17, "inputs_lost");
         assert_eq!(at(108), 1 << 63 | 5, "signals_active");
-        assert_eq!(at(116), 20, "signal_changes");
+        assert_eq!(at(116), 22, "signal_changes");
         assert_eq!(
             f64::from_le_bytes(buf[124..132].try_into().unwrap()),
             row[0]

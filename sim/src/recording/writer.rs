@@ -202,7 +202,7 @@ impl McapSink {
                 r.encode(&mut self.state_buf);
                 let (log, publish) = match clock {
                     LogClock::Simulated => (sim_ns(r.time()), sim_ns(r.time())),
-                    LogClock::Monotonic => (r.monotonic_ns, sim_ns(r.time())),
+                    LogClock::Monotonic => (r.monotonic_ns(), sim_ns(r.time())),
                 };
                 self.seq[0] = self.seq[0].wrapping_add(1);
                 self.out.states += 1;
@@ -405,7 +405,7 @@ mod tests {
             if m.channel.topic == STATE_TOPIC {
                 let r = StateRecord::decode(&m.data).unwrap();
                 seen += 1;
-                assert_eq!(r.seq, seen);
+                assert_eq!(r.seq(), seen);
                 assert_eq!(r.row[5].to_bits(), ((seen as f64).sqrt() / 3.0).to_bits());
                 assert_eq!(m.log_time, sim_ns(r.time()));
             }
