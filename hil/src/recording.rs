@@ -14,7 +14,7 @@ use crate::server::SignalChange;
 use anyhow::Result;
 use halfcar_core::record::ROW_LEN;
 use halfcar_core::{Input, Outputs, NQ, NS, NU, N_CHANNELS};
-use halfcar_sim::recording::layout::HEADER_WORDS;
+use halfcar_sim::recording::layout::{place, Place, HEADER_WORDS};
 use halfcar_sim::recording::{
     json_str, Delivery, FlagBit, InputRecord, Item, LogClock, McapRecorder, StateRecord, Written,
 };
@@ -80,27 +80,51 @@ pub const STATE_FLAGS: [FlagBit; 10] = [
 ];
 
 /// The fields of a sample that its record keeps besides the row and the
-/// true outputs, by their names in `layout::STATE_HEADER` (a test checks
-/// that these are exactly its fields).
-fn header_fields(s: &mut StateSample) -> [(&'static str, HeaderField<'_>); 16] {
+/// true outputs, at their places in `layout::STATE_HEADER` (a name not
+/// there does not compile; a test checks that these are all its fields).
+fn header_fields(s: &mut StateSample) -> [(Place, HeaderField<'_>); 16] {
     use HeaderField::{Narrow, Wide};
     [
-        ("seq", Wide(&mut s.seq)),
-        ("monotonic_ns", Wide(&mut s.monotonic_ns)),
-        ("flags", Narrow(&mut s.flags)),
-        ("reserved", Narrow(&mut s.reserved)),
-        ("input_seq", Wide(&mut s.input_seq)),
-        ("inputs_accepted", Wide(&mut s.inputs_accepted)),
-        ("inputs_rejected", Wide(&mut s.inputs_rejected)),
-        ("fail_safe_entries", Wide(&mut s.fail_safe_entries)),
-        ("overruns", Wide(&mut s.overruns)),
-        ("step_errors", Wide(&mut s.step_errors)),
-        ("inputs_lost", Wide(&mut s.inputs_lost)),
-        ("inputs_out_of_order", Wide(&mut s.inputs_out_of_order)),
-        ("requests_served", Wide(&mut s.requests_served)),
-        ("requests_rejected", Wide(&mut s.requests_rejected)),
-        ("signals_active", Wide(&mut s.signals_active)),
-        ("signal_changes", Wide(&mut s.signal_changes)),
+        (const { place("seq") }, Wide(&mut s.seq)),
+        (const { place("monotonic_ns") }, Wide(&mut s.monotonic_ns)),
+        (const { place("flags") }, Narrow(&mut s.flags)),
+        (const { place("reserved") }, Narrow(&mut s.reserved)),
+        (const { place("input_seq") }, Wide(&mut s.input_seq)),
+        (
+            const { place("inputs_accepted") },
+            Wide(&mut s.inputs_accepted),
+        ),
+        (
+            const { place("inputs_rejected") },
+            Wide(&mut s.inputs_rejected),
+        ),
+        (
+            const { place("fail_safe_entries") },
+            Wide(&mut s.fail_safe_entries),
+        ),
+        (const { place("overruns") }, Wide(&mut s.overruns)),
+        (const { place("step_errors") }, Wide(&mut s.step_errors)),
+        (const { place("inputs_lost") }, Wide(&mut s.inputs_lost)),
+        (
+            const { place("inputs_out_of_order") },
+            Wide(&mut s.inputs_out_of_order),
+        ),
+        (
+            const { place("requests_served") },
+            Wide(&mut s.requests_served),
+        ),
+        (
+            const { place("requests_rejected") },
+            Wide(&mut s.requests_rejected),
+        ),
+        (
+            const { place("signals_active") },
+            Wide(&mut s.signals_active),
+        ),
+        (
+            const { place("signal_changes") },
+            Wide(&mut s.signal_changes),
+        ),
     ]
 }
 
@@ -124,12 +148,12 @@ pub fn state_record(s: &StateSample) -> StateRecord {
     let mut r = StateRecord::offline(s.seq, s.row());
     r.outputs_true = s.outputs_true;
     let mut sample = *s;
-    for (name, field) in header_fields(&mut sample) {
+    for (place, field) in header_fields(&mut sample) {
         let value = match field {
             HeaderField::Wide(v) => *v,
             HeaderField::Narrow(v) => *v as u64,
         };
-        r.set(name, value);
+        r.set_at(place, value);
     }
     r
 }
@@ -138,8 +162,8 @@ pub fn state_record(s: &StateSample) -> StateRecord {
 pub fn state_sample(r: &StateRecord) -> StateSample {
     let row: &[f64; ROW_LEN] = &r.row;
     let mut s = StateSample::ZERO;
-    for (name, field) in header_fields(&mut s) {
-        let value = r.get(name).unwrap_or(0);
+    for (place, field) in header_fields(&mut s) {
+        let value = r.get_at(place);
         match field {
             HeaderField::Wide(v) => *v = value,
             HeaderField::Narrow(v) => *v = value as u32,
@@ -452,12 +476,13 @@ mod tests {
     #[test]
     fn each_field_is_recorded_under_its_state_header_name() {
         let mut s = StateSample::ZERO;
-        let names: Vec<&str> = header_fields(&mut s).iter().map(|(n, _)| *n).collect();
+        let places: Vec<Place> = header_fields(&mut s).iter().map(|(p, _)| *p).collect();
         let header: Vec<&str> = halfcar_sim::recording::layout::STATE_HEADER
             .iter()
             .map(|f| f.0)
             .collect();
-        assert_eq!(names, header);
+        let in_order: Vec<Place> = header.iter().map(|n| place(n)).collect();
+        assert_eq!(places, in_order, "every field once, in STATE_HEADER order");
         // Each field its own value, read back by name from the record.
         (s.seq, s.monotonic_ns, s.flags, s.input_seq) = (1, 2, 3, 4);
         (s.inputs_accepted, s.inputs_rejected, s.fail_safe_entries) = (5, 6, 7);

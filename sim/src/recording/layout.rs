@@ -139,19 +139,43 @@ const HEADER_BYTES: usize = {
 /// 64-bit words before the row (`flags` and `reserved` share one).
 pub const HEADER_WORDS: usize = HEADER_BYTES / 8;
 
-/// Where the field `name` of `STATE_HEADER` lies in the header words:
-/// the word and the bit it starts at (`flags` 0 and `reserved` 32 of one).
-pub const fn header_place(name: &str) -> Option<(usize, u32)> {
+/// Where a field of `STATE_HEADER` lies in the header words.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Place {
+    /// The word (0: `seq`).
+    pub word: usize,
+    /// The bit it starts at (32: the high half of a word).
+    pub bit: u32,
+    /// A `uint64` (else a `uint32`).
+    pub wide: bool,
+}
+
+/// Where the field `name` of `STATE_HEADER` lies (`None`: no such field).
+pub const fn header_place(name: &str) -> Option<Place> {
     let mut offset = 0;
     let mut i = 0;
     while i < STATE_HEADER.len() {
+        let bytes = idl_bytes(STATE_HEADER[i].1);
         if same(STATE_HEADER[i].0.as_bytes(), name.as_bytes()) {
-            return Some((offset / 8, 8 * (offset % 8) as u32));
+            return Some(Place {
+                word: offset / 8,
+                bit: 8 * (offset % 8) as u32,
+                wide: bytes == 8,
+            });
         }
-        offset += idl_bytes(STATE_HEADER[i].1);
+        offset += bytes;
         i += 1;
     }
     None
+}
+
+/// Where the field `name` lies; for constants (`const { place("seq") }`):
+/// a name not in `STATE_HEADER` does not compile.
+pub const fn place(name: &str) -> Place {
+    match header_place(name) {
+        Some(p) => p,
+        None => panic!("not a field of STATE_HEADER"),
+    }
 }
 
 /// `a == b`, in a `const fn`.
@@ -167,14 +191,6 @@ const fn same(a: &[u8], b: &[u8]) -> bool {
         i += 1;
     }
     true
-}
-
-/// The header word of a `uint64` field of `STATE_HEADER`, at compile time.
-const fn word_of(name: &str) -> usize {
-    match header_place(name) {
-        Some((word, 0)) => word,
-        _ => panic!("not a uint64 field of STATE_HEADER"),
-    }
 }
 
 /// Bytes of one state message: header, counters, the record row (the
@@ -225,13 +241,6 @@ pub const INPUT_FIELDS: [(&str, &str); 7] = [
     ("eta_dot_R", "m/s"),
 ];
 
-/// The field `name` of `STATE_HEADER` is a `uint64`.
-fn is_u64(name: &str) -> bool {
-    STATE_HEADER
-        .iter()
-        .any(|f| f.0 == name && idl_bytes(f.1) == 8)
-}
-
 /// One recorded state: the sample's counters (`STATE_HEADER`), the record
 /// row (`halfcar_core::record::COLUMNS` order: channels as the controller
 /// sees them, q, q̇, s, u) and the true channels (`Outputs::CHANNELS`
@@ -254,41 +263,48 @@ impl StateRecord {
             outputs_true: [0.0; N_CHANNELS],
         };
         r.outputs_true.copy_from_slice(&row[..N_CHANNELS]);
-        r.set("seq", seq);
+        r.set_at(const { place("seq") }, seq);
         r
+    }
+
+    /// The header field at `p`.
+    pub fn get_at(&self, p: Place) -> u64 {
+        let value = self.header[p.word] >> p.bit;
+        if p.wide {
+            value
+        } else {
+            value & 0xffff_ffff
+        }
+    }
+
+    /// Set the header field at `p` (a `uint32` takes the low 32 bits of `value`).
+    pub fn set_at(&mut self, p: Place, value: u64) {
+        if p.wide {
+            self.header[p.word] = value;
+        } else {
+            let mask = 0xffff_ffffu64 << p.bit;
+            self.header[p.word] = (self.header[p.word] & !mask) | ((value & 0xffff_ffff) << p.bit);
+        }
     }
 
     /// The header field `name` (`None`: not in `STATE_HEADER`).
     pub fn get(&self, name: &str) -> Option<u64> {
-        let (word, bit) = header_place(name)?;
-        let value = self.header[word] >> bit;
-        Some(if is_u64(name) {
-            value
-        } else {
-            value & 0xffff_ffff
-        })
+        header_place(name).map(|p| self.get_at(p))
     }
 
-    /// Set the header field `name` (a `u32` field takes the low 32 bits
-    /// of `value`); panics for a name not in `STATE_HEADER`.
+    /// Set the header field `name`; panics for a name not in `STATE_HEADER`.
     pub fn set(&mut self, name: &str, value: u64) {
-        let (word, bit) = header_place(name).expect("a field of STATE_HEADER");
-        if is_u64(name) {
-            self.header[word] = value;
-        } else {
-            let mask = 0xffff_ffffu64 << bit;
-            self.header[word] = (self.header[word] & !mask) | ((value & 0xffff_ffff) << bit);
-        }
+        self.set_at(place(name), value);
     }
 
     /// Published samples since the model started (the `seq` field).
     pub fn seq(&self) -> u64 {
-        self.header[const { word_of("seq") }]
+        self.get_at(const { place("seq") })
     }
 
     /// `CLOCK_MONOTONIC` when the model wrote the sample [ns] (0 offline).
     pub fn monotonic_ns(&self) -> u64 {
-        self.header[const { word_of("monotonic_ns") }]
+        self.get_at(const { place("monotonic_ns") })
     }
 
     /// Simulated time [s] (the `time` column).
