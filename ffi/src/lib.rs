@@ -259,6 +259,25 @@ unsafe fn channels_out<'a>(
     Ok(unsafe { &mut *values.cast::<[f64; N_CHANNELS]>() })
 }
 
+/// Write what `read` takes of the live simulation `sim` into `*out`.
+///
+/// # Safety
+/// `sim` as `sim_ref`; `out` null or valid for a write.
+unsafe fn read_into<T>(
+    sim: *const HalfcarSim,
+    out: *mut T,
+    read: impl FnOnce(&Inner) -> T,
+) -> HalfcarStatus {
+    guard(|| {
+        // SAFETY: caller's contract.
+        let sim = unsafe { sim_ref(sim) }?;
+        // SAFETY: caller's contract.
+        let out = unsafe { out.as_mut() }.ok_or_else(|| null("out"))?;
+        *out = read(sim);
+        Ok(())
+    })
+}
+
 /// Default parameters with `count` named overrides applied and validated.
 ///
 /// # Safety
@@ -591,14 +610,8 @@ pub unsafe extern "C" fn halfcar_get_active_signals(
     sim: *const HalfcarSim,
     out: *mut u64,
 ) -> HalfcarStatus {
-    guard(|| {
-        // SAFETY: caller's contract.
-        let sim = unsafe { sim_ref(sim) }?;
-        // SAFETY: caller's contract.
-        let out = unsafe { out.as_mut() }.ok_or_else(|| null("out"))?;
-        *out = sim.signals.active();
-        Ok(())
-    })
+    // SAFETY: caller's contract.
+    unsafe { read_into(sim, out, |sim| sim.signals.active()) }
 }
 
 /// `halfcar_step` with the signals: the input signals change `*input`
@@ -652,14 +665,8 @@ pub unsafe extern "C" fn halfcar_get_events(
     sim: *const HalfcarSim,
     out: *mut u32,
 ) -> HalfcarStatus {
-    guard(|| {
-        // SAFETY: caller's contract.
-        let sim = unsafe { sim_ref(sim) }?;
-        // SAFETY: caller's contract.
-        let out = unsafe { out.as_mut() }.ok_or_else(|| null("out"))?;
-        *out = sim.plant.events().bits();
-        Ok(())
-    })
+    // SAFETY: caller's contract.
+    unsafe { read_into(sim, out, |sim| sim.plant.events().bits()) }
 }
 
 /// Copy the current state into `*out`.
@@ -671,14 +678,8 @@ pub unsafe extern "C" fn halfcar_get_state(
     sim: *const HalfcarSim,
     out: *mut HalfcarState,
 ) -> HalfcarStatus {
-    guard(|| {
-        // SAFETY: caller's contract.
-        let sim = unsafe { sim_ref(sim) }?;
-        // SAFETY: caller's contract.
-        let out = unsafe { out.as_mut() }.ok_or_else(|| null("out"))?;
-        *out = sim.plant.state().into();
-        Ok(())
-    })
+    // SAFETY: caller's contract.
+    unsafe { read_into(sim, out, |sim| sim.plant.state().into()) }
 }
 
 /// Write the `HALFCAR_N_OUTPUTS` output channels (names from
@@ -709,14 +710,8 @@ pub unsafe extern "C" fn halfcar_get_outputs(
 /// `sim` null or live; `out` null or valid for a write.
 #[no_mangle]
 pub unsafe extern "C" fn halfcar_time(sim: *const HalfcarSim, out: *mut f64) -> HalfcarStatus {
-    guard(|| {
-        // SAFETY: caller's contract.
-        let sim = unsafe { sim_ref(sim) }?;
-        // SAFETY: caller's contract.
-        let out = unsafe { out.as_mut() }.ok_or_else(|| null("out"))?;
-        *out = sim.plant.time();
-        Ok(())
-    })
+    // SAFETY: caller's contract.
+    unsafe { read_into(sim, out, |sim| sim.plant.time()) }
 }
 
 /// Number of named scalar parameters (`halfcar_param_name`), besides `wings`.
