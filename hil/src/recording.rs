@@ -14,6 +14,7 @@ use crate::server::SignalChange;
 use anyhow::Result;
 use halfcar_core::record::ROW_LEN;
 use halfcar_core::{Input, Outputs, NQ, NS, NU, N_CHANNELS};
+use halfcar_sim::recording::layout::{place, Place, HEADER_WORDS};
 use halfcar_sim::recording::{
     json_str, Delivery, FlagBit, InputRecord, Item, LogClock, McapRecorder, StateRecord, Written,
 };
@@ -78,49 +79,96 @@ pub const STATE_FLAGS: [FlagBit; 10] = [
     },
 ];
 
+/// The fields of a sample that its record keeps besides the row and the
+/// true outputs, at their places in `layout::STATE_HEADER` (a name not
+/// there does not compile; a test checks that these are all its fields).
+fn header_fields(s: &mut StateSample) -> [(Place, HeaderField<'_>); 16] {
+    use HeaderField::{Narrow, Wide};
+    [
+        (const { place("seq") }, Wide(&mut s.seq)),
+        (const { place("monotonic_ns") }, Wide(&mut s.monotonic_ns)),
+        (const { place("flags") }, Narrow(&mut s.flags)),
+        (const { place("reserved") }, Narrow(&mut s.reserved)),
+        (const { place("input_seq") }, Wide(&mut s.input_seq)),
+        (
+            const { place("inputs_accepted") },
+            Wide(&mut s.inputs_accepted),
+        ),
+        (
+            const { place("inputs_rejected") },
+            Wide(&mut s.inputs_rejected),
+        ),
+        (
+            const { place("fail_safe_entries") },
+            Wide(&mut s.fail_safe_entries),
+        ),
+        (const { place("overruns") }, Wide(&mut s.overruns)),
+        (const { place("step_errors") }, Wide(&mut s.step_errors)),
+        (const { place("inputs_lost") }, Wide(&mut s.inputs_lost)),
+        (
+            const { place("inputs_out_of_order") },
+            Wide(&mut s.inputs_out_of_order),
+        ),
+        (
+            const { place("requests_served") },
+            Wide(&mut s.requests_served),
+        ),
+        (
+            const { place("requests_rejected") },
+            Wide(&mut s.requests_rejected),
+        ),
+        (
+            const { place("signals_active") },
+            Wide(&mut s.signals_active),
+        ),
+        (
+            const { place("signal_changes") },
+            Wide(&mut s.signal_changes),
+        ),
+    ]
+}
+
+/// A `u64` or `u32` field of a sample.
+enum HeaderField<'a> {
+    Wide(&'a mut u64),
+    Narrow(&'a mut u32),
+}
+
+// Every byte of a sample is in the header (`header_fields`), the model
+// part (step, time, q, q̇, s, input, outputs: the row) or the true
+// outputs: a field added to `StateSample` fails here until it is recorded.
+const _: () = assert!(
+    std::mem::size_of::<StateSample>()
+        == 8 * HEADER_WORDS + 8 * (2 + 2 * NQ + NS + NU + 2 * N_CHANNELS)
+);
+
 /// The recorded form of a sample: the row as the controller sees it (the
 /// faulted outputs, as `run --csv` writes it) and the true outputs.
 pub fn state_record(s: &StateSample) -> StateRecord {
-    StateRecord {
-        seq: s.seq,
-        monotonic_ns: s.monotonic_ns,
-        flags: s.flags,
-        input_seq: s.input_seq,
-        inputs_accepted: s.inputs_accepted,
-        inputs_rejected: s.inputs_rejected,
-        fail_safe_entries: s.fail_safe_entries,
-        overruns: s.overruns,
-        step_errors: s.step_errors,
-        inputs_lost: s.inputs_lost,
-        inputs_out_of_order: s.inputs_out_of_order,
-        requests_served: s.requests_served,
-        requests_rejected: s.requests_rejected,
-        signals_active: s.signals_active,
-        signal_changes: s.signal_changes,
-        row: s.row(),
-        outputs_true: s.outputs_true,
+    let mut r = StateRecord::offline(s.seq, s.row());
+    r.outputs_true = s.outputs_true;
+    let mut sample = *s;
+    for (place, field) in header_fields(&mut sample) {
+        let value = match field {
+            HeaderField::Wide(v) => *v,
+            HeaderField::Narrow(v) => *v as u64,
+        };
+        r.set_at(place, value);
     }
+    r
 }
 
 /// The sample a record was made from (`monotonic_ns` as recorded).
 pub fn state_sample(r: &StateRecord) -> StateSample {
     let row: &[f64; ROW_LEN] = &r.row;
     let mut s = StateSample::ZERO;
-    s.seq = r.seq;
-    s.monotonic_ns = r.monotonic_ns;
-    s.flags = r.flags;
-    s.input_seq = r.input_seq;
-    s.inputs_accepted = r.inputs_accepted;
-    s.inputs_rejected = r.inputs_rejected;
-    s.fail_safe_entries = r.fail_safe_entries;
-    s.overruns = r.overruns;
-    s.step_errors = r.step_errors;
-    s.inputs_lost = r.inputs_lost;
-    s.inputs_out_of_order = r.inputs_out_of_order;
-    s.requests_served = r.requests_served;
-    s.requests_rejected = r.requests_rejected;
-    s.signals_active = r.signals_active;
-    s.signal_changes = r.signal_changes;
+    for (place, field) in header_fields(&mut s) {
+        let value = r.get_at(place);
+        match field {
+            HeaderField::Wide(v) => *v = value,
+            HeaderField::Narrow(v) => *v = value as u32,
+        }
+    }
     s.outputs_true = r.outputs_true;
     s.outputs.copy_from_slice(&row[..N_CHANNELS]);
     let mut at = N_CHANNELS;
@@ -423,6 +471,33 @@ mod tests {
         s.outputs_true[2] = 12.5;
         s.outputs[2] = 13.5;
         assert_eq!(state_sample(&state_record(&s)), s);
+    }
+
+    #[test]
+    fn each_field_is_recorded_under_its_state_header_name() {
+        let mut s = StateSample::ZERO;
+        let places: Vec<Place> = header_fields(&mut s).iter().map(|(p, _)| *p).collect();
+        let header: Vec<&str> = halfcar_sim::recording::layout::STATE_HEADER
+            .iter()
+            .map(|f| f.0)
+            .collect();
+        let in_order: Vec<Place> = header.iter().map(|n| place(n)).collect();
+        assert_eq!(places, in_order, "every field once, in STATE_HEADER order");
+        // Each field its own value, read back by name from the record.
+        (s.seq, s.monotonic_ns, s.flags, s.input_seq) = (1, 2, 3, 4);
+        (s.inputs_accepted, s.inputs_rejected, s.fail_safe_entries) = (5, 6, 7);
+        (s.overruns, s.step_errors, s.inputs_lost) = (8, 9, 10);
+        (
+            s.inputs_out_of_order,
+            s.requests_served,
+            s.requests_rejected,
+        ) = (11, 12, 13);
+        (s.signals_active, s.signal_changes) = (14, 15);
+        let r = state_record(&s);
+        let expected = [1, 2, 3, 0, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15];
+        for (name, value) in header.iter().zip(expected) {
+            assert_eq!(r.get(name), Some(value), "{name}");
+        }
     }
 
     #[test]

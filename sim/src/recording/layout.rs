@@ -115,8 +115,83 @@ pub const STATE_HEADER: [(&str, &str, &str, &str); 16] = [
     ),
 ];
 
-/// Bytes of the fields before the row.
-const HEADER_BYTES: usize = 15 * 8;
+/// Bytes of an IDL type of `STATE_HEADER` (`uint64`, `uint32`).
+const fn idl_bytes(ty: &str) -> usize {
+    match ty.as_bytes() {
+        b"uint64" => 8,
+        b"uint32" => 4,
+        _ => panic!("STATE_HEADER: a type other than uint64 or uint32"),
+    }
+}
+
+/// Bytes of the fields before the row, from `STATE_HEADER`.
+const HEADER_BYTES: usize = {
+    let mut bytes = 0;
+    let mut i = 0;
+    while i < STATE_HEADER.len() {
+        bytes += idl_bytes(STATE_HEADER[i].1);
+        i += 1;
+    }
+    assert!(bytes % 8 == 0, "STATE_HEADER: u32 fields come in pairs");
+    bytes
+};
+
+/// 64-bit words before the row (`flags` and `reserved` share one).
+pub const HEADER_WORDS: usize = HEADER_BYTES / 8;
+
+/// Where a field of `STATE_HEADER` lies in the header words.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Place {
+    /// The word (0: `seq`).
+    pub word: usize,
+    /// The bit it starts at (32: the high half of a word).
+    pub bit: u32,
+    /// A `uint64` (else a `uint32`).
+    pub wide: bool,
+}
+
+/// Where the field `name` of `STATE_HEADER` lies (`None`: no such field).
+pub const fn header_place(name: &str) -> Option<Place> {
+    let mut offset = 0;
+    let mut i = 0;
+    while i < STATE_HEADER.len() {
+        let bytes = idl_bytes(STATE_HEADER[i].1);
+        if same(STATE_HEADER[i].0.as_bytes(), name.as_bytes()) {
+            return Some(Place {
+                word: offset / 8,
+                bit: 8 * (offset % 8) as u32,
+                wide: bytes == 8,
+            });
+        }
+        offset += bytes;
+        i += 1;
+    }
+    None
+}
+
+/// Where the field `name` lies; for constants (`const { place("seq") }`):
+/// a name not in `STATE_HEADER` does not compile.
+pub const fn place(name: &str) -> Place {
+    match header_place(name) {
+        Some(p) => p,
+        None => panic!("not a field of STATE_HEADER"),
+    }
+}
+
+/// `a == b`, in a `const fn`.
+const fn same(a: &[u8], b: &[u8]) -> bool {
+    if a.len() != b.len() {
+        return false;
+    }
+    let mut i = 0;
+    while i < a.len() {
+        if a[i] != b[i] {
+            return false;
+        }
+        i += 1;
+    }
+    true
+}
 
 /// Bytes of one state message: header, counters, the record row (the
 /// outputs as the controller sees them) and the true outputs.
@@ -172,21 +247,8 @@ pub const INPUT_FIELDS: [(&str, &str); 7] = [
 /// order; equal to the row's where no override or fault acts).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StateRecord {
-    pub seq: u64,
-    pub monotonic_ns: u64,
-    pub flags: u32,
-    pub input_seq: u64,
-    pub inputs_accepted: u64,
-    pub inputs_rejected: u64,
-    pub fail_safe_entries: u64,
-    pub overruns: u64,
-    pub step_errors: u64,
-    pub inputs_lost: u64,
-    pub inputs_out_of_order: u64,
-    pub requests_served: u64,
-    pub requests_rejected: u64,
-    pub signals_active: u64,
-    pub signal_changes: u64,
+    /// The fields of `STATE_HEADER` as the message's words (`header_place`).
+    pub header: [u64; HEADER_WORDS],
     pub row: [f64; ROW_LEN],
     pub outputs_true: [f64; N_CHANNELS],
 }
@@ -195,27 +257,54 @@ impl StateRecord {
     /// A record of `row` alone (an offline run without signals: no
     /// counters, no clock, the true channels those of the row).
     pub fn offline(seq: u64, row: [f64; ROW_LEN]) -> StateRecord {
-        let mut outputs_true = [0.0; N_CHANNELS];
-        outputs_true.copy_from_slice(&row[..N_CHANNELS]);
-        StateRecord {
-            seq,
-            monotonic_ns: 0,
-            flags: 0,
-            input_seq: 0,
-            inputs_accepted: 0,
-            inputs_rejected: 0,
-            fail_safe_entries: 0,
-            overruns: 0,
-            step_errors: 0,
-            inputs_lost: 0,
-            inputs_out_of_order: 0,
-            requests_served: 0,
-            requests_rejected: 0,
-            signals_active: 0,
-            signal_changes: 0,
+        let mut r = StateRecord {
+            header: [0; HEADER_WORDS],
             row,
-            outputs_true,
+            outputs_true: [0.0; N_CHANNELS],
+        };
+        r.outputs_true.copy_from_slice(&row[..N_CHANNELS]);
+        r.set_at(const { place("seq") }, seq);
+        r
+    }
+
+    /// The header field at `p`.
+    pub fn get_at(&self, p: Place) -> u64 {
+        let value = self.header[p.word] >> p.bit;
+        if p.wide {
+            value
+        } else {
+            value & 0xffff_ffff
         }
+    }
+
+    /// Set the header field at `p` (a `uint32` takes the low 32 bits of `value`).
+    pub fn set_at(&mut self, p: Place, value: u64) {
+        if p.wide {
+            self.header[p.word] = value;
+        } else {
+            let mask = 0xffff_ffffu64 << p.bit;
+            self.header[p.word] = (self.header[p.word] & !mask) | ((value & 0xffff_ffff) << p.bit);
+        }
+    }
+
+    /// The header field `name` (`None`: not in `STATE_HEADER`).
+    pub fn get(&self, name: &str) -> Option<u64> {
+        header_place(name).map(|p| self.get_at(p))
+    }
+
+    /// Set the header field `name`; panics for a name not in `STATE_HEADER`.
+    pub fn set(&mut self, name: &str, value: u64) {
+        self.set_at(place(name), value);
+    }
+
+    /// Published samples since the model started (the `seq` field).
+    pub fn seq(&self) -> u64 {
+        self.get_at(const { place("seq") })
+    }
+
+    /// `CLOCK_MONOTONIC` when the model wrote the sample [ns] (0 offline).
+    pub fn monotonic_ns(&self) -> u64 {
+        self.get_at(const { place("monotonic_ns") })
     }
 
     /// Simulated time [s] (the `time` column).
@@ -226,24 +315,7 @@ impl StateRecord {
     /// The message bytes.
     pub fn encode(&self, out: &mut [u8; STATE_BYTES]) {
         out[..4].copy_from_slice(&CDR_LE);
-        let words = [
-            self.seq,
-            self.monotonic_ns,
-            self.flags as u64, // flags (low half) and reserved (high half, 0)
-            self.input_seq,
-            self.inputs_accepted,
-            self.inputs_rejected,
-            self.fail_safe_entries,
-            self.overruns,
-            self.step_errors,
-            self.inputs_lost,
-            self.inputs_out_of_order,
-            self.requests_served,
-            self.requests_rejected,
-            self.signals_active,
-            self.signal_changes,
-        ];
-        for (i, w) in words.iter().enumerate() {
+        for (i, w) in self.header.iter().enumerate() {
             out[4 + 8 * i..12 + 8 * i].copy_from_slice(&w.to_le_bytes());
         }
         let base = CDR_LE.len() + HEADER_BYTES;
@@ -261,26 +333,10 @@ impl StateRecord {
         let base = CDR_LE.len() + HEADER_BYTES;
         let float =
             |i: usize| f64::from_le_bytes(data[base + 8 * i..base + 8 * i + 8].try_into().unwrap());
-        let row = std::array::from_fn(float);
-        let outputs_true = std::array::from_fn(|i| float(ROW_LEN + i));
         Some(StateRecord {
-            seq: word(0),
-            monotonic_ns: word(1),
-            flags: word(2) as u32,
-            input_seq: word(3),
-            inputs_accepted: word(4),
-            inputs_rejected: word(5),
-            fail_safe_entries: word(6),
-            overruns: word(7),
-            step_errors: word(8),
-            inputs_lost: word(9),
-            inputs_out_of_order: word(10),
-            requests_served: word(11),
-            requests_rejected: word(12),
-            signals_active: word(13),
-            signal_changes: word(14),
-            row,
-            outputs_true,
+            header: std::array::from_fn(word),
+            row: std::array::from_fn(float),
+            outputs_true: std::array::from_fn(|i| float(ROW_LEN + i)),
         })
     }
 }
@@ -333,9 +389,21 @@ pub fn column_names() -> Vec<String> {
         .collect()
 }
 
-/// Python `struct` format of a state message (the CDR header skipped).
+/// Python `struct` format of a state message (the CDR header skipped):
+/// the letters of `STATE_HEADER`'s types, runs of more than two counted.
 pub fn state_struct() -> String {
-    format!("<4xQQII12Q{}d", ROW_LEN + N_CHANNELS)
+    let letters: Vec<char> = STATE_HEADER
+        .iter()
+        .map(|f| if idl_bytes(f.1) == 8 { 'Q' } else { 'I' })
+        .collect();
+    let mut format = String::from("<4x");
+    for run in letters.chunk_by(|a, b| a == b) {
+        match run.len() {
+            1 | 2 => format.extend(run),
+            n => format.push_str(&format!("{n}{}", run[0])),
+        }
+    }
+    format + &format!("{}d", ROW_LEN + N_CHANNELS)
 }
 
 /// Python `struct` format of an input message.
@@ -521,25 +589,26 @@ mod tests {
             *v = (i as f64 + 0.1).powi(3) / 7.0;
         }
         row[3] = f64::MIN_POSITIVE / 3.0;
-        let r = StateRecord {
-            seq: 7,
-            monotonic_ns: u64::MAX - 1,
-            flags: 5,
-            input_seq: 9,
-            inputs_accepted: 10,
-            inputs_rejected: 11,
-            fail_safe_entries: 12,
-            overruns: 13,
-            step_errors: 14,
-            inputs_lost: 15,
-            inputs_out_of_order: 16,
-            requests_served: 17,
-            requests_rejected: 18,
-            signals_active: 1 << 63 | 5,
-            signal_changes: 20,
+        let mut r = StateRecord {
+            header: [0; HEADER_WORDS],
             row,
             outputs_true: std::array::from_fn(|i| -(i as f64) - 0.5),
         };
+        // Each field a value of its own, by name.
+        for (i, (name, _, _, _)) in STATE_HEADER.iter().enumerate() {
+            r.set(name, 7 + i as u64);
+        }
+        r.set("monotonic_ns", u64::MAX - 1);
+        r.set("signals_active", 1 << 63 | 5);
+        for (i, (name, _, _, _)) in STATE_HEADER.iter().enumerate() {
+            let expected = match *name {
+                "monotonic_ns" => u64::MAX - 1,
+                "signals_active" => 1 << 63 | 5,
+                _ => 7 + i as u64,
+            };
+            assert_eq!(r.get(name), Some(expected), "{name}");
+        }
+        assert_eq!(r.get("no_such_counter"), None);
         let mut buf = [0u8; STATE_BYTES];
         r.encode(&mut buf);
         let back = StateRecord::decode(&buf).unwrap();
@@ -551,10 +620,12 @@ mod tests {
             .all(|(a, b)| a.to_bits() == b.to_bits()));
         // Each counter at the offset docs/recording.md gives.
         let at = |offset: usize| u64::from_le_bytes(buf[offset..offset + 8].try_into().unwrap());
-        assert_eq!(at(36), 10, "inputs_accepted");
-        assert_eq!(at(76), 15, "inputs_lost");
+        assert_eq!(at(4), 7, "seq");
+        assert_eq!(at(20), 9 | 10 << 32, "flags, reserved");
+        assert_eq!(at(36), 12, "inputs_accepted");
+        assert_eq!(at(76), 17, "inputs_lost");
         assert_eq!(at(108), 1 << 63 | 5, "signals_active");
-        assert_eq!(at(116), 20, "signal_changes");
+        assert_eq!(at(116), 22, "signal_changes");
         assert_eq!(
             f64::from_le_bytes(buf[124..132].try_into().unwrap()),
             row[0]
