@@ -3,6 +3,7 @@
 
 import json
 import sys
+from statistics import median
 from pathlib import Path
 
 from timing_table import cyclictest_summary
@@ -16,6 +17,7 @@ def missing(out, name):
 
 def main():
     out, duration, lockstep_steps = Path(sys.argv[1]), sys.argv[2], sys.argv[3]
+    rounds = int(sys.argv[4])
     meta = dict(line.split("=", 1) for line in (out / "meta.txt").read_text().splitlines())
     core = json.loads((out / "core.json").read_text())
     rows = [
@@ -50,18 +52,24 @@ def main():
     if why:
         rows.append(("1 kHz loop wake-up p50 / cyclictest p50", "not measured", why))
     else:
-        a = cyclictest_summary(out / "cyclictest-a.txt")
-        b = cyclictest_summary(out / "cyclictest-b.txt")
-        run = json.loads((out / "run.json").read_text())
-        w = run["wake_latency"]
-        floor = (a["p50_us"] + b["p50_us"]) / 2
+        ct = [cyclictest_summary(out / f"cyclictest-{r}.txt") for r in range(rounds + 1)]
+        runs = [json.loads((out / f"run-{r}.json").read_text()) for r in range(rounds)]
+        loop = [run["wake_latency"]["p50_us"] for run in runs]
+        ratios = [loop[r] / ((ct[r]["p50_us"] + ct[r + 1]["p50_us"]) / 2) for r in range(rounds)]
+        overruns = sum(run["overruns"]["overruns"] for run in runs)
+        periods = sum(run["periods"] for run in runs)
+        floor = [c["p50_us"] for c in ct]
         rows += [
-            ("1 kHz cyclictest wake-up p50 (before / after the run)",
-             f"{a['p50_us']:.1f} / {b['p50_us']:.1f} µs", f"p99 {a['p99_us']:.0f} / {b['p99_us']:.0f} µs"),
-            ("1 kHz halfcar loop wake-up p50", f"{w['p50_us']:.1f} µs",
-             f"p99 {w['p99_us']:.0f} µs, {run['overruns']['overruns']} overruns in {run['periods']} periods"),
-            ("1 kHz loop wake-up p50 / cyclictest p50", f"{w['p50_us'] / floor:.2f}" if floor else "n/a",
-             "same run"),
+            (f"1 kHz cyclictest wake-up p50 ({rounds + 1} runs)",
+             f"{median(floor):.1f} µs", f"runs {min(floor):.1f}–{max(floor):.1f} µs; "
+             f"p99 {median([c['p99_us'] for c in ct]):.0f} µs"),
+            (f"1 kHz halfcar loop wake-up p50 ({rounds} runs)", f"{median(loop):.1f} µs",
+             f"runs {min(loop):.1f}–{max(loop):.1f} µs; p99 "
+             f"{median([run['wake_latency']['p99_us'] for run in runs]):.0f} µs; "
+             f"{overruns} overruns in {periods} periods"),
+            ("1 kHz loop wake-up p50 / cyclictest p50", f"{median(ratios):.2f}",
+             f"median of {rounds} alternations (each run against the cyclictest runs around it), "
+             f"{min(ratios):.2f}–{max(ratios):.2f}"),
         ]
     ls = json.loads((out / "lockstep.json").read_text())
     server = json.loads((out / "lockstep-server.json").read_text())
@@ -80,7 +88,7 @@ def main():
             name, rest = line.split(":", 1)
             rows.append((f"RK4 step on {name}, QEMU `-icount`", rest.split("instructions")[0].strip() + " instructions", ""))
     print(f"Measured {meta['date']} at commit `{meta['commit']}` ({meta['machine']}; load average "
-          f"{meta['load_before']} before, {meta['load_after']} after; loop runs {duration} s, "
+          f"{meta['load_before']} before, {meta['load_after']} after; loop runs {duration} s in {rounds} pieces, "
           f"{lockstep_steps} lock-step steps{', --quick' if core['quick'] else ''}):\n")
     print("| figure | value | ratio / notes |")
     print("|---|---|---|")

@@ -3,15 +3,16 @@
 # ratios measured side by side in that run, the date, commit and load.
 # Figures, not pass/fail.
 #
-#   benches/table.sh           # 30 s loop runs, 200 000 lock-step steps, QEMU icounts (~6 min)
+#   benches/table.sh           # 8 alternations of 6 s loop runs, 200 000 lock-step steps, QEMU icounts (~5 min)
 #   benches/table.sh --quick   # every row with short runs (rough figures; tests/bench_table.rs)
-#   DURATION=60 benches/table.sh
+#   DURATION=60 ROUNDS=10 benches/table.sh   # total loop time [s], alternations
 #
 # Rows: the core (target/release/examples/table: evaluation, RK4 step,
 # linear step, offline `simulate` loop with CSV of every channel); the 1 kHz
-# loop against cyclictest (cyclictest, `halfcar run` with a monitor client,
-# cyclictest again, each SCHED_FIFO 80 on CPU 1: the ratio is to the mean
-# of the two cyclictest medians around the run); the lock-step round trip
+# loop against cyclictest (alternating cyclictest and `halfcar run` with a
+# monitor client, each SCHED_FIFO 80 on CPU 1, cyclictest first and last:
+# each run's median against the mean of the two cyclictest medians around
+# it, and the median of those ratios); the lock-step round trip
 # (server CPU 1, client CPU 0, 1 step per request); the firmware's
 # instructions per RK4 step on both QEMU machines (tests/embedded_qemu.rs).
 # A tool that is missing (cyclictest, qemu-system-arm) leaves its row
@@ -23,13 +24,13 @@ cd "$(dirname "$0")/.."
 QUICK=""
 if [ "${1:-}" = "--quick" ]; then QUICK=--quick; fi
 if [ -n "$QUICK" ]; then
-    DURATION=${DURATION:-2}; LOCKSTEP_STEPS=${LOCKSTEP_STEPS:-20000}
+    DURATION=${DURATION:-2}; ROUNDS=${ROUNDS:-1}; LOCKSTEP_STEPS=${LOCKSTEP_STEPS:-20000}
 else
-    DURATION=${DURATION:-30}; LOCKSTEP_STEPS=${LOCKSTEP_STEPS:-200000}
+    DURATION=${DURATION:-48}; ROUNDS=${ROUNDS:-8}; LOCKSTEP_STEPS=${LOCKSTEP_STEPS:-200000}
 fi
 OUT=${OUT:-target/table}
 mkdir -p "$OUT"
-rm -f "$OUT"/*-missing.txt  # markers of a previous run
+rm -f "$OUT"/*-missing.txt "$OUT"/cyclictest-*.txt "$OUT"/run-*.json  # a previous run's
 if [ -z "${HALFCAR_TABLE_NO_BUILD:-}" ]; then
     cargo build --release -q -p halfcar
     cargo build --release -q -p halfcar-suite --example table
@@ -46,21 +47,24 @@ echo "== core (evaluation, RK4, linear, offline loop)" >&2
 target/release/examples/table $QUICK > "$OUT/core.json"
 
 if command -v cyclictest >/dev/null; then
-    for part in cyclictest-a run cyclictest-b; do
-        echo "== 1 kHz: $part, ${DURATION} s" >&2
-        case $part in
-        cyclictest-*)
-            cyclictest -m -q -p 80 -a 1 -t 1 -i 1000 -D "${DURATION}s" -N -h 2000000 > "$OUT/$part.txt" ;;
-        run)
-            prefix="table-1k-$$"
-            $B run --rate 1000 --cpu 1 --priority 80 --duration "$DURATION" --service-prefix "$prefix" \
-                --json --quiet > "$OUT/run.json" &
-            model=$!
-            sleep 0.5
-            $B client --service-prefix "$prefix" --cpu 0 --json monitor --wait event \
-                --duration "$(awk "BEGIN { print $DURATION - 1 }")" --quiet > "$OUT/client.json"
-            wait "$model" ;;
-        esac
+    # Alternations, short enough that the VM's drifting wake-up latency (it
+    # moves by 10-20% over tens of seconds) hits both alike: cyclictest,
+    # loop, cyclictest, loop, ..., cyclictest. Each loop run is compared
+    # with the mean of the cyclictest runs just before and after it.
+    piece=$(awk "BEGIN { d = $DURATION / $ROUNDS; print (d < 2 ? 2 : d) }")
+    for r in $(seq 0 "$ROUNDS"); do
+        echo "== 1 kHz: cyclictest $r, ${piece} s" >&2
+        cyclictest -m -q -p 80 -a 1 -t 1 -i 1000 -D "${piece}s" -N -h 2000000 > "$OUT/cyclictest-$r.txt"
+        [ "$r" = "$ROUNDS" ] && break
+        echo "== 1 kHz: halfcar run $r, ${piece} s" >&2
+        prefix="table-1k-$$-$r"
+        $B run --rate 1000 --cpu 1 --priority 80 --duration "$piece" --service-prefix "$prefix" \
+            --json --quiet > "$OUT/run-$r.json" &
+        model=$!
+        sleep 0.5
+        $B client --service-prefix "$prefix" --cpu 0 --json monitor --wait event \
+            --duration "$(awk "BEGIN { print $piece - 1 }")" --quiet > "$OUT/client-$r.json"
+        wait "$model"
     done
 else
     echo "cyclictest missing (apt-get install rt-tests)" > "$OUT/loop-missing.txt"
@@ -85,4 +89,4 @@ else
 fi
 echo "load_after=$(cut -d' ' -f1-3 /proc/loadavg)" >> "$OUT/meta.txt"
 
-python3 benches/table.py "$OUT" "$DURATION" "$LOCKSTEP_STEPS"
+python3 benches/table.py "$OUT" "$DURATION" "$LOCKSTEP_STEPS" "$ROUNDS"
