@@ -26,7 +26,8 @@ command -v cyclictest >/dev/null || { echo "cyclictest missing: apt-get install 
 for rate in 1000 10000; do
     period_us=$((1000000 / rate))
     echo "== cyclictest ${rate} Hz, ${DURATION} s" >&2
-    cyclictest -m -q -p 80 -a 1 -t 1 -i "$period_us" -D "${DURATION}s" -N -h 2000000 > "$OUT/cyclictest-$rate.txt"
+    cyclictest -m -q -p 80 -a 1 -t 1 -i "$period_us" -D "${DURATION}s" -N -h 2000000 \
+        | awk '/^#/ || $2 != 0' > "$OUT/cyclictest-$rate.txt"  # the non-empty 1 ns buckets
     if [ "$rate" = 1000 ]; then wait_mode=event; else wait_mode=poll; fi
     echo "== halfcar run ${rate} Hz + client ($wait_mode), ${DURATION} s" >&2
     prefix="bench-$rate-$$"

@@ -54,7 +54,8 @@ if command -v cyclictest >/dev/null; then
     piece=$(awk "BEGIN { d = $DURATION / $ROUNDS; print (d < 2 ? 2 : d) }")
     for r in $(seq 0 "$ROUNDS"); do
         echo "== 1 kHz: cyclictest $r, ${piece} s" >&2
-        cyclictest -m -q -p 80 -a 1 -t 1 -i 1000 -D "${piece}s" -N -h 2000000 > "$OUT/cyclictest-$r.txt"
+        cyclictest -m -q -p 80 -a 1 -t 1 -i 1000 -D "${piece}s" -N -h 2000000 \
+            | awk '/^#/ || $2 != 0' > "$OUT/cyclictest-$r.txt"  # the non-empty 1 ns buckets
         [ "$r" = "$ROUNDS" ] && break
         echo "== 1 kHz: halfcar run $r, ${piece} s" >&2
         prefix="table-1k-$$-$r"

@@ -293,14 +293,6 @@ fn the_live_view_draws_the_car_and_follows_the_model() {
         .expect("base64 screenshot");
     std::fs::write(&shot, &png).unwrap();
     drop(browser);
-    // README's picture of the view: rewritten on request, as the gallery is.
-    if std::env::var_os("HALFCAR_WRITE_GALLERY").is_some() {
-        std::fs::write(
-            concat!(env!("CARGO_MANIFEST_DIR"), "/docs/live-view.png"),
-            &png,
-        )
-        .unwrap();
-    }
     let img = image::open(&shot).expect("a PNG screenshot").to_rgb8();
     // The car panel (left, below the header) holds the road, the frame and
     // the tires: many pixels that are neither the page's background nor white.
@@ -328,6 +320,15 @@ fn the_live_view_draws_the_car_and_follows_the_model() {
     assert!(colours.len() > 20, "too few colours ({})", colours.len());
     // The tire colour of the drawing is there.
     assert!(colours.contains(&[20, 140, 80]), "no tire drawn");
+    // README's picture of the view, rewritten on request (as the gallery
+    // is), only once it has passed the checks above.
+    if std::env::var_os("HALFCAR_WRITE_GALLERY").is_some() {
+        std::fs::write(
+            concat!(env!("CARGO_MANIFEST_DIR"), "/docs/live-view.png"),
+            &png,
+        )
+        .unwrap();
+    }
     stop.store(true, Ordering::Relaxed);
     logger.join().unwrap();
     drop(view);

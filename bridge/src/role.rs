@@ -35,7 +35,8 @@ impl RoleArgs {
         if !(ms.is_finite() && ms > 0.0) {
             anyhow::bail!("--step-timeout-ms must be > 0, not {ms}");
         }
-        Ok(Duration::from_secs_f64(ms / 1e3))
+        Duration::try_from_secs_f64(ms / 1e3)
+            .map_err(|_| anyhow::anyhow!("--step-timeout-ms {ms} is too long for a duration"))
     }
 
     /// Start a role: stop on SIGINT/SIGTERM, clean up the iceoryx2 nodes of

@@ -308,7 +308,8 @@ HalfcarStatus halfcar_get_active_signals(const HalfcarSim *sim, uint64_t *out);
 //
 // # Safety
 // `sim` null or live; `input` null or valid for a read; `faulted` and
-// `truth` null or valid for `len` writes each.
+// `truth` null or valid for `len` writes each (they may be the same
+// buffer: it then holds the faulted values).
 HalfcarStatus halfcar_step_signals(HalfcarSim *sim,
                                    const HalfcarInput *input,
                                    double *faulted,

@@ -235,16 +235,19 @@ unsafe fn step_args<'a>(
     Ok((sim, input.into()))
 }
 
-/// A caller's buffer `what` of `len` doubles as room for the output
-/// channels (`len` ≥ `HALFCAR_N_OUTPUTS`).
+/// A caller's buffer `what` of `len` doubles checked as room for the
+/// output channels (`len` ≥ `HALFCAR_N_OUTPUTS`). A raw pointer, written
+/// with `write`, not a reference: two such buffers may be the same memory
+/// (a caller that wants only one of them), where two `&mut` would be
+/// undefined behaviour.
 ///
 /// # Safety
 /// `values` null or valid for `len` writes.
-unsafe fn channels_out<'a>(
+unsafe fn channels_out(
     values: *mut f64,
     len: usize,
     what: &str,
-) -> Result<&'a mut [f64; N_CHANNELS], Error> {
+) -> Result<*mut [f64; N_CHANNELS], Error> {
     if values.is_null() {
         return Err(null(what));
     }
@@ -254,9 +257,7 @@ unsafe fn channels_out<'a>(
             format!("{what} holds {len} doubles, {N_CHANNELS} needed"),
         ));
     }
-    // SAFETY: non-null and valid for `len` ≥ N_CHANNELS writes (caller's
-    // contract); f64 has no invalid bit patterns.
-    Ok(unsafe { &mut *values.cast::<[f64; N_CHANNELS]>() })
+    Ok(values.cast::<[f64; N_CHANNELS]>())
 }
 
 /// Write what `read` takes of the live simulation `sim` into `*out`.
@@ -624,7 +625,8 @@ pub unsafe extern "C" fn halfcar_get_active_signals(
 ///
 /// # Safety
 /// `sim` null or live; `input` null or valid for a read; `faulted` and
-/// `truth` null or valid for `len` writes each.
+/// `truth` null or valid for `len` writes each (they may be the same
+/// buffer: it then holds the faulted values).
 #[no_mangle]
 pub unsafe extern "C" fn halfcar_step_signals(
     sim: *mut HalfcarSim,
@@ -648,8 +650,15 @@ pub unsafe extern "C" fn halfcar_step_signals(
             return Err(step_error(e));
         }
         let plant = &sim.plant;
-        *truth = plant.outputs().values(plant.state());
-        *faulted = sim.signals.apply_outputs(plant.time(), truth);
+        let true_values = plant.outputs().values(plant.state());
+        let seen = sim.signals.apply_outputs(plant.time(), &true_values);
+        // SAFETY: both checked non-null and valid for N_CHANNELS writes
+        // (caller's contract); unaligned writes need no alignment; if the
+        // two are the same buffer, it ends up holding the faulted values.
+        unsafe {
+            truth.write_unaligned(true_values);
+            faulted.write_unaligned(seen);
+        }
         Ok(())
     })
 }
@@ -699,7 +708,9 @@ pub unsafe extern "C" fn halfcar_get_outputs(
         // SAFETY: caller's contract.
         let values = unsafe { channels_out(values, len, "values") }?;
         let plant = &sim.plant;
-        *values = plant.outputs().values(plant.state());
+        // SAFETY: checked non-null and valid for N_CHANNELS writes (caller's
+        // contract).
+        unsafe { values.write_unaligned(plant.outputs().values(plant.state())) };
         Ok(())
     })
 }

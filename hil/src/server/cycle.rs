@@ -146,6 +146,8 @@ pub struct Cycle<'q> {
     /// Lock-step without a log of every step: when the next answer goes to
     /// the slow thread for the status line [ns, `now_ns`].
     status_due_ns: u64,
+    /// An answer since the last one sent to the slow thread was not sent.
+    status_behind: bool,
 }
 
 /// Lock-step without a log of every step: at most one answer per this
@@ -191,6 +193,7 @@ impl<'q> Cycle<'q> {
             sample,
             step_errors: 0,
             status_due_ns: 0,
+            status_behind: false,
         }
     }
 
@@ -402,10 +405,23 @@ impl<'q> Cycle<'q> {
             let now = now_ns();
             if now >= self.status_due_ns || self.stopping() {
                 self.status_due_ns = now + STATUS_PERIOD_NS;
+                self.status_behind = false;
                 self.enqueue_log();
+            } else {
+                self.status_behind = true;
             }
         }
         taken > 0
+    }
+
+    /// Lock-step, when no request came for a while: send the slow thread
+    /// the latest answer if it has not had it (the status line and the
+    /// sink then show where the client left the model).
+    pub fn catch_up_status(&mut self) {
+        if self.status_behind {
+            self.status_behind = false;
+            self.enqueue_log();
+        }
     }
 
     /// No more lock-step steps: a stop signal, the step limit, or the

@@ -309,6 +309,7 @@ fn lock_step_loop(cycle: &mut Cycle, settings: &Settings) -> Result<OverrunCount
         if served > 0 {
             last_request = now_ns();
         } else if now - last_request > 1_000_000 {
+            cycle.catch_up_status();
             std::thread::sleep(Duration::from_micros(100));
         } else {
             std::hint::spin_loop();
