@@ -3,7 +3,7 @@
 # ratios measured side by side in that run, the date, commit and load.
 # Figures, not pass/fail.
 #
-#   benches/table.sh           # 8 alternations of 6 s loop runs, 200 000 lock-step steps, QEMU icounts (~5 min)
+#   benches/table.sh           # 8 alternations of 6 s loop runs, 200 000 lock-step steps, QEMU icounts (~3 min)
 #   benches/table.sh --quick   # every row with short runs (rough figures; tests/bench_table.rs)
 #   DURATION=60 ROUNDS=10 benches/table.sh   # total loop time [s], alternations
 #

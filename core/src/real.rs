@@ -1,8 +1,11 @@
 //! The number the model computes in, and its elementary functions, in one
 //! place.
 //!
-//! Every state, parameter, force and output of the model is a [`Real`],
-//! and the model calls `sin`, `cos`, `sqrt`, … only through this module.
+//! Every state, parameter, force and output of the model (`model/`, the
+//! integrator, the simulator, state, params, outputs, grip, road, bounds)
+//! is a [`Real`], and those modules call `sin`, `cos`, `sqrt`, … only
+//! through this module (`events`, `plant` and `signals` are not converted
+//! yet: docs/embedded.md).
 //! Today `Real` is `f64` everywhere (host, firmware, FMU and C ABI agree
 //! bit for bit). A single-precision build, for cores whose FPU has only
 //! `f32` (Cortex-M4F), would change this module (the alias, `consts` and

@@ -5,7 +5,7 @@
 //! The CSV is formatted and written by a thread of its own (`batch`), fed
 //! with batches of rows through a bounded channel (the run waits only when
 //! the writer is a whole queue behind), so the run and the formatting share
-//! the machine's cores. Formatting costs about three times the model step,
+//! the machine's cores. Formatting costs three to four times the model step,
 //! so the writer formats the second half of each large batch on a helper
 //! thread while it formats the first: when the run waits for the writer,
 //! both cores format. Memory is bounded whatever the duration. The header
