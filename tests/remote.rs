@@ -341,7 +341,11 @@ fn bad_payloads_are_refused_and_a_flood_is_rate_limited() {
     let why = String::from_utf8_lossy(&err.payload().to_bytes()).into_owned();
     assert!(why.contains("10 bytes") && why.contains("64"), "{why}");
 
-    // A flood: 20 000 inputs as fast as this peer can put them; the last one differs.
+    // A flood: 20 000 inputs as fast as this peer can put them; the last one
+    // differs. Put with blocking congestion control: Zenoh's default for a
+    // put drops samples on a congested link before they leave this peer (on
+    // a loaded machine some hundreds of 20 000), and what is checked here is
+    // the bridge's own accounting of every input that reaches it.
     const FLOOD: u64 = 20_000;
     let start = Instant::now();
     for seq in 1..=FLOOD {
@@ -353,6 +357,7 @@ fn bad_payloads_are_refused_and_a_flood_is_rate_limited() {
         };
         z.put(&key, wire::to_bytes(&input))
             .encoding(wire::encoding::<InputSample>())
+            .congestion_control(zenoh::qos::CongestionControl::Block)
             .wait()
             .unwrap();
     }
