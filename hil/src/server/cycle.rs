@@ -157,6 +157,17 @@ pub struct Cycle<'q> {
 /// CPU.
 const STATUS_PERIOD_NS: u64 = 1_000_000;
 
+/// Where one step's input comes from (`Cycle::step_once`).
+#[derive(Clone, Copy)]
+enum StepInput {
+    /// The scenario's input and road.
+    Scenario,
+    /// The scenario's road with these torques [N·m] (a client's).
+    ScenarioRoad([f64; 2]),
+    /// This input, held over the step (a client's or the fail-safe's).
+    Held(Input),
+}
+
 impl<'q> Cycle<'q> {
     /// A cycle at the plant's current state; `input0` is the input in effect.
     pub fn new(
@@ -265,46 +276,14 @@ impl<'q> Cycle<'q> {
                 break;
             }
             let t0 = now_ns();
-            // The scenario's road is sampled at every integrator stage by the
-            // nonlinear plant (as offline); a client's input is held. The
-            // input signals act on either, and the scenario's grip holds
-            // under both.
-            let bench = &mut self.bench;
+            // The scenario's input, or a client's torques on the scenario's
+            // road, or a client's (or the fail-safe's) input held.
             let (ok, input) = match source {
-                Source::Scenario => {
-                    let mut tried = scenario_input;
-                    let stepped =
-                        scenario_step(&mut self.plant, &self.model, &self.scenario, |t, u| {
-                            bench.apply_input(t, u);
-                            tried = *u;
-                            Ok::<(), StepError>(())
-                        });
-                    match stepped {
-                        Ok(input) => (true, input),
-                        Err(_) => (false, tried),
-                    }
-                }
+                Source::Scenario => self.step_once(StepInput::Scenario, scenario_input),
                 _ if self.scenario_road => {
-                    let torque = client_input.torque;
-                    let mut tried = client_input;
-                    let stepped =
-                        scenario_step(&mut self.plant, &self.model, &self.scenario, |t, u| {
-                            u.torque = torque;
-                            bench.apply_input(t, u);
-                            tried = *u;
-                            Ok::<(), StepError>(())
-                        });
-                    match stepped {
-                        Ok(input) => (true, input),
-                        Err(_) => (false, tried),
-                    }
+                    self.step_once(StepInput::ScenarioRoad(client_input.torque), client_input)
                 }
-                _ => {
-                    let mut input = client_input;
-                    bench.apply_input(self.plant.time(), &mut input);
-                    let stepped = self.plant.step_with_grip(&input, &self.scenario.grip);
-                    (stepped.is_ok(), input)
-                }
+                _ => self.step_once(StepInput::Held(client_input), client_input),
             };
             compute += now_ns() - t0;
             if !ok {
@@ -440,22 +419,45 @@ impl<'q> Cycle<'q> {
     /// offline), through the input signals, on the scenario's grip either
     /// way; the input of the new instant, `None` if the step was refused.
     fn lock_step(&mut self, requested: &Input) -> Option<Input> {
-        let bench = &mut self.bench;
-        if self.scenario_road {
-            let torque = requested.torque;
-            scenario_step::<StepError>(&mut self.plant, &self.model, &self.scenario, |t, input| {
-                input.torque = torque;
-                bench.apply_input(t, input);
-                Ok(())
-            })
-            .ok()
+        let what = if self.scenario_road {
+            StepInput::ScenarioRoad(requested.torque)
         } else {
-            let mut input = *requested;
-            bench.apply_input(self.plant.time(), &mut input);
-            self.plant
-                .step_with_grip(&input, &self.scenario.grip)
-                .ok()
-                .map(|_| input)
+            StepInput::Held(*requested)
+        };
+        let (ok, input) = self.step_once(what, *requested);
+        ok.then_some(input)
+    }
+
+    /// One model step with the input `what` says, through the input
+    /// signals, on the scenario's grip: the scenario's road is sampled at
+    /// every integrator stage by the nonlinear plant (as offline), a held
+    /// input is held. Returns whether the step was taken and the input it
+    /// took (the input of the new instant), or, refused, the input it was
+    /// tried with (`tried` if it got no further).
+    fn step_once(&mut self, what: StepInput, tried: Input) -> (bool, Input) {
+        let bench = &mut self.bench;
+        match what {
+            StepInput::Scenario | StepInput::ScenarioRoad(_) => {
+                let mut tried = tried;
+                let stepped =
+                    scenario_step(&mut self.plant, &self.model, &self.scenario, |t, u| {
+                        if let StepInput::ScenarioRoad(torque) = what {
+                            u.torque = torque;
+                        }
+                        bench.apply_input(t, u);
+                        tried = *u;
+                        Ok::<(), StepError>(())
+                    });
+                match stepped {
+                    Ok(input) => (true, input),
+                    Err(_) => (false, tried),
+                }
+            }
+            StepInput::Held(mut input) => {
+                bench.apply_input(self.plant.time(), &mut input);
+                let stepped = self.plant.step_with_grip(&input, &self.scenario.grip);
+                (stepped.is_ok(), input)
+            }
         }
     }
 
