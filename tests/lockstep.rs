@@ -6,9 +6,8 @@
 
 use halfcar_suite::csvfile::columns;
 use halfcar_suite::temp_dir;
-use halfcar_suite::testfiles::{self, check, example, measured, run_with_a_drive_event};
+use halfcar_suite::testfiles::{self, check, example, measured, run_with_a_drive_event, slip_r};
 use serde_json::Value;
-use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 /// The traction-control example with `args`, as a `--controller` command.
@@ -19,15 +18,6 @@ fn tc(args: &str) -> String {
 /// `halfcar test FILE --json`, offline or with `controller` in lock-step.
 fn run(file: &Path, controller: Option<&str>, extra: &[&str]) -> (Option<i32>, Value, PathBuf) {
     testfiles::run("--lock-step", file, controller, extra)
-}
-
-/// Rear slip ratio per row, as the checks define it (true values).
-fn slip_r(c: &HashMap<String, Vec<f64>>) -> Vec<f64> {
-    c["wheel_surface_speed_R"]
-        .iter()
-        .zip(&c["speed"])
-        .map(|(w, v)| (w - v) / v.abs().max(1.0))
-        .collect()
 }
 
 const PEAK: &str = "peak rear slip after the first 0.2 s";
@@ -58,36 +48,7 @@ fn traction_control_holds_the_launch_slip_that_spins_the_wheel_offline() {
     // tire works at its friction limit, the slip settles at the target.
     let c = columns(&dir.join("tc-launch.csv"));
     assert_eq!(c["time"].len(), 3001, "3000 steps and the start");
-    let t = &c["time"];
-    let slip = slip_r(&c);
-    let late: Vec<usize> = (0..t.len()).filter(|&i| t[i] >= 1.0).collect();
-    let torque = &c["u.T_R"];
-    assert!(
-        late.iter().all(|&i| torque[i] > 250.0 && torque[i] < 450.0),
-        "the torque is cut to what the tire carries"
-    );
-    for &i in &late {
-        let (fx, fz) = (c["long_force_R"][i], c["normal_force_R"][i]);
-        assert!(
-            fx <= 1.6 * fz * (1.0 + 1e-9),
-            "Fx {fx} N > μ Fz at t = {}",
-            t[i]
-        );
-    }
-    let mean = late.iter().map(|&i| slip[i]).sum::<f64>() / late.len() as f64;
-    assert!(
-        (mean - 0.10).abs() < 0.01,
-        "mean slip {mean} vs target 0.10"
-    );
-    // The car is as fast as without TC: the spinning wheel bought nothing.
-    let (v_tc, v_free) = (
-        measured(&with_tc, "speed at the end"),
-        measured(&offline, "speed at the end"),
-    );
-    assert!(
-        (v_tc - v_free).abs() < 0.01 * v_free,
-        "{v_tc} vs {v_free} m/s"
-    );
+    testfiles::assert_launch_controlled(&c, &with_tc, &offline, 0.01, 0.01);
 }
 
 #[test]

@@ -86,37 +86,7 @@ fn a_real_time_traction_control_holds_the_launch_slip_that_spins_the_wheel_offli
     // what the tire carries, which stays within μ Fz, and the slip settles
     // at the target (a delay of a period moves it little: the slip changes
     // over tens of milliseconds).
-    let late: Vec<usize> = (0..t.len()).filter(|&i| t[i] >= 1.0).collect();
-    let torque = &c["u.T_R"];
-    assert!(
-        late.iter().all(|&i| torque[i] > 250.0 && torque[i] < 450.0),
-        "the torque is cut to what the tire carries"
-    );
-    for &i in &late {
-        let (fx, fz) = (c["long_force_R"][i], c["normal_force_R"][i]);
-        assert!(
-            fx <= 1.6 * fz * (1.0 + 1e-9),
-            "Fx {fx} N > μ Fz at t = {}",
-            t[i]
-        );
-    }
-    let slip: Vec<f64> = late
-        .iter()
-        .map(|&i| (c["wheel_surface_speed_R"][i] - c["speed"][i]) / c["speed"][i].abs().max(1.0))
-        .collect();
-    let mean = slip.iter().sum::<f64>() / slip.len() as f64;
-    assert!(
-        (mean - 0.10).abs() < 0.02,
-        "mean slip {mean} vs target 0.10"
-    );
-    let (v_tc, v_free) = (
-        measured(&rt, "speed at the end"),
-        measured(&offline, "speed at the end"),
-    );
-    assert!(
-        (v_tc - v_free).abs() < 0.02 * v_free,
-        "{v_tc} vs {v_free} m/s"
-    );
+    testfiles::assert_launch_controlled(&c, &rt, &offline, 0.02, 0.02);
 }
 
 #[test]

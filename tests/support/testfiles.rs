@@ -3,6 +3,7 @@
 
 use crate::{halfcar, temp_dir, tools::root};
 use serde_json::Value;
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 /// A shipped test file, `examples/tests/<name>`.
@@ -87,4 +88,58 @@ pub fn run_with_a_drive_event(mode: &str) -> (Option<i32>, String) {
     ]);
     let err = String::from_utf8_lossy(&done.stderr).into_owned();
     (done.status.code(), err)
+}
+
+/// The rear tire's slip `(ωr − ẋ) / max(|ẋ|, 1 m/s)` at every row of a run's
+/// CSV columns.
+pub fn slip_r(c: &HashMap<String, Vec<f64>>) -> Vec<f64> {
+    c["wheel_surface_speed_R"]
+        .iter()
+        .zip(&c["speed"])
+        .map(|(w, v)| (w - v) / v.abs().max(1.0))
+        .collect()
+}
+
+/// What a traction-controlled `tc-launch.toml` run (`with_tc`, its CSV
+/// columns `c`) shows from 1 s on against the run without TC (`offline`):
+/// the 600 N·m demand cut to what the tire carries (250–450 N·m), within
+/// μ Fz (μ = 1.6), the mean rear slip at the 0.10 target within `slip_tol`,
+/// and the final speed within `speed_tol` (relative) of the free run's:
+/// the spinning wheel bought nothing.
+pub fn assert_launch_controlled(
+    c: &HashMap<String, Vec<f64>>,
+    with_tc: &Value,
+    offline: &Value,
+    slip_tol: f64,
+    speed_tol: f64,
+) {
+    let t = &c["time"];
+    let late: Vec<usize> = (0..t.len()).filter(|&i| t[i] >= 1.0).collect();
+    let torque = &c["u.T_R"];
+    assert!(
+        late.iter().all(|&i| torque[i] > 250.0 && torque[i] < 450.0),
+        "the torque is cut to what the tire carries"
+    );
+    for &i in &late {
+        let (fx, fz) = (c["long_force_R"][i], c["normal_force_R"][i]);
+        assert!(
+            fx <= 1.6 * fz * (1.0 + 1e-9),
+            "Fx {fx} N > μ Fz at t = {}",
+            t[i]
+        );
+    }
+    let slip = slip_r(c);
+    let mean = late.iter().map(|&i| slip[i]).sum::<f64>() / late.len() as f64;
+    assert!(
+        (mean - 0.10).abs() < slip_tol,
+        "mean slip {mean} vs target 0.10"
+    );
+    let (v_tc, v_free) = (
+        measured(with_tc, "speed at the end"),
+        measured(offline, "speed at the end"),
+    );
+    assert!(
+        (v_tc - v_free).abs() < speed_tol * v_free,
+        "{v_tc} vs {v_free} m/s"
+    );
 }
