@@ -46,13 +46,6 @@ pub fn csv_header() -> String {
         .join(",")
 }
 
-/// Write one row as a CSV line.
-pub fn write_csv_row(out: &mut impl Write, row: &[f64]) -> std::io::Result<()> {
-    let mut line = Vec::with_capacity(32 * row.len());
-    append_csv_row(&mut line, row);
-    out.write_all(&line)
-}
-
 /// Append one row as a CSV line to `text`.
 pub fn append_csv_row(text: &mut Vec<u8>, row: &[f64]) {
     let mut float = zmij::Buffer::new();
@@ -450,7 +443,7 @@ mod tests {
             std::f64::consts::PI,
         ];
         let mut line = Vec::new();
-        write_csv_row(&mut line, &values).unwrap();
+        append_csv_row(&mut line, &values);
         let text = String::from_utf8(line).unwrap();
         assert!(text.starts_with("0,-0.0,1,-3,60000,0.001,1e-7,"), "{text}");
         for (field, v) in text.trim_end().split(',').zip(values) {

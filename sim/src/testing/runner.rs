@@ -19,7 +19,7 @@
 
 use super::condition::Sample;
 use super::file::{Check, Control, Instant, Measure, Spec, DELAY_LINE, MAX_SIGNALS};
-use crate::record::{csv_header, write_csv_row};
+use crate::record::{append_csv_row, csv_header};
 use crate::run::{plant_for, Observer};
 use crate::Setup;
 use anyhow::{Context, Result};
@@ -294,7 +294,7 @@ impl<'a> Judge<'a> {
 
         if let Some((out, path)) = self.csv.as_mut() {
             let mut line = Vec::with_capacity(1024);
-            write_csv_row(&mut line, &row(&s.truth, state, input))?;
+            append_csv_row(&mut line, &row(&s.truth, state, input));
             line.pop();
             for &i in &self.faulted {
                 write!(line, ",{}", s.seen[i])?;
