@@ -470,7 +470,8 @@ fn linear_energy_is_conserved_without_damping_and_input() {
 }
 
 #[test]
-#[ignore]
+#[ignore = "prints the linear/nonlinear comparison, checks nothing: \
+            cargo test --release -p halfcar-core --test linear_model print_comparison -- --ignored --nocapture"]
 fn print_comparison() {
     let mut channels = ALL.to_vec();
     channels.push("energy_total");
