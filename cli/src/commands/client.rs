@@ -10,6 +10,7 @@
 
 use super::common::{parse_list, ModelArgs};
 use anyhow::{anyhow, bail, Result};
+use halfcar_core::State;
 use halfcar_hil::ipc::control::{self, ControlRequest, ControlResponse, Reason, SignalSpec};
 use halfcar_hil::ipc::payload::{
     InputSample, StateSample, StepRequest, FLAG_FAIL_SAFE, MAX_STEPS_PER_REQUEST,
@@ -490,26 +491,41 @@ fn lock_step(names: &Names, a: &LockStepArgs) -> Result<serde_json::Value> {
         .client_builder()
         .create()
         .map_err(|e| anyhow!("cannot create a client of {}: {e:?}", names.step))?;
-    let call = |req: StepRequest, timeout: u64| -> Result<Option<StateSample>> {
+    // The answer to `req`, sent at `sent` [ns, `now_ns`], or `None` after
+    // `timeout` [ns] or a stop signal; the whole sample as well if `whole`.
+    // The clock is read once every `POLLS_PER_CLOCK` empty polls: the
+    // round trip is ~2.5 µs, and each read would delay seeing the answer.
+    const POLLS_PER_CLOCK: u32 = 32;
+    let call = |req: StepRequest,
+                sent: u64,
+                timeout: u64,
+                whole: bool|
+     -> Result<Option<(Answer, Option<StateSample>)>> {
         let pending = client
             .send_copy(req)
             .map_err(|e| anyhow!("cannot send a step request: {e:?}"))?;
-        let sent = now_ns();
         loop {
-            if let Ok(Some(resp)) = pending.receive() {
-                return Ok(Some(*resp));
+            for _ in 0..POLLS_PER_CLOCK {
+                if let Ok(Some(resp)) = pending.receive() {
+                    return Ok(Some((Answer::of(&resp), whole.then(|| *resp))));
+                }
+                std::hint::spin_loop();
             }
             if now_ns() - sent > timeout || signals::stop_requested() {
                 return Ok(None);
             }
-            std::hint::spin_loop();
         }
     };
     // Wait for the server: ask for the current state until one answers.
     let wait_end = now_ns() + timeout;
-    let mut sample = loop {
-        if let Some(s) = call(StepRequest::default(), 50_000_000)? {
-            break s;
+    let (mut last, first) = loop {
+        if let Some(answered) = call(
+            StepRequest::default(),
+            now_ns(),
+            50_000_000,
+            a.csv.is_some(),
+        )? {
+            break answered;
         }
         if now_ns() > wait_end {
             bail!(
@@ -524,8 +540,8 @@ fn lock_step(names: &Names, a: &LockStepArgs) -> Result<serde_json::Value> {
         Some(p) => Some(CsvRows::create(p)?),
         None => None,
     };
-    if let Some(c) = csv.as_mut() {
-        c.push(&sample.row())?;
+    if let (Some(c), Some(s)) = (csv.as_mut(), first) {
+        c.push(&s.row())?;
     }
     let mut rtt = Latency::new();
     let mut taken = 0u64;
@@ -533,16 +549,18 @@ fn lock_step(names: &Names, a: &LockStepArgs) -> Result<serde_json::Value> {
     let start = now_ns();
     while taken < a.steps {
         let steps = (a.steps - taken).min(a.batch as u64) as u32;
-        let input = scenario.input(&model, sample.time, &sample.state());
+        let input = scenario.input(&model, last.time, &last.state);
         seq += 1;
         let t0 = now_ns();
-        let reply = call(
+        let (reply, whole) = call(
             StepRequest {
                 input: InputSample::from_input(seq, &input),
                 steps,
                 reserved: 0,
             },
+            t0,
             timeout,
+            csv.is_some(),
         )?
         .ok_or_else(|| {
             anyhow!(
@@ -558,16 +576,16 @@ fn lock_step(names: &Names, a: &LockStepArgs) -> Result<serde_json::Value> {
                 reply.input_seq
             );
         }
-        taken += reply.step.saturating_sub(sample.step);
-        if reply.step == sample.step {
+        taken += reply.step.saturating_sub(last.step);
+        if reply.step == last.step {
             bail!(
                 "the model refused step request {seq} (flags {:#x})",
                 reply.flags
             );
         }
-        sample = reply;
-        if let Some(c) = csv.as_mut() {
-            c.push(&sample.row())?;
+        last = reply;
+        if let (Some(c), Some(s)) = (csv.as_mut(), whole) {
+            c.push(&s.row())?;
         }
     }
     let elapsed = (now_ns() - start) as f64 * 1e-9;
@@ -581,9 +599,34 @@ fn lock_step(names: &Names, a: &LockStepArgs) -> Result<serde_json::Value> {
         "batch": a.batch,
         "round_trip": rtt.summary(),
         "steps_per_second": taken as f64 / elapsed.max(1e-12),
-        "final_time_s": sample.time,
-        "final_step": sample.step,
+        "final_time_s": last.time,
+        "final_step": last.step,
     }))
+}
+
+/// What driving the model in lock-step uses of an answer. Read from the
+/// response in place: each 64 bytes of it read cost a cache miss (the
+/// server's core has just written them), and these fields are 6 of the
+/// sample's 13 cache lines; copying the whole sample (for `--csv`) made
+/// the round trip ~4% slower (`benches/table.sh`, docs/performance.md).
+struct Answer {
+    step: u64,
+    time: f64,
+    state: State,
+    flags: u32,
+    input_seq: u64,
+}
+
+impl Answer {
+    fn of(s: &StateSample) -> Answer {
+        Answer {
+            step: s.step,
+            time: s.time,
+            state: s.state(),
+            flags: s.flags,
+            input_seq: s.input_seq,
+        }
+    }
 }
 
 /// The wire form of `add`'s options; errors name the option and the value.

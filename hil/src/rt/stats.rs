@@ -15,6 +15,8 @@ pub struct Latency {
 pub struct Summary {
     /// Number of samples.
     pub count: u64,
+    /// The mean (a rate follows from it, not from the median).
+    pub mean_us: f64,
     pub p50_us: f64,
     pub p99_us: f64,
     pub p999_us: f64,
@@ -41,7 +43,7 @@ impl Latency {
         let _ = self.hist.add(&other.hist);
     }
 
-    /// p50, p99, p99.9 and max [µs].
+    /// Mean, p50, p99, p99.9 and max [µs].
     pub fn summary(&self) -> Summary {
         if self.hist.is_empty() {
             return Summary::default();
@@ -49,6 +51,7 @@ impl Latency {
         let us = |ns: u64| ns as f64 / 1000.0;
         Summary {
             count: self.hist.len(),
+            mean_us: self.hist.mean() / 1000.0,
             p50_us: us(self.hist.value_at_quantile(0.5)),
             p99_us: us(self.hist.value_at_quantile(0.99)),
             p999_us: us(self.hist.value_at_quantile(0.999)),
@@ -67,8 +70,8 @@ impl std::fmt::Display for Summary {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(
             f,
-            "p50 {:9.2} µs  p99 {:9.2} µs  p99.9 {:9.2} µs  max {:10.2} µs  (n = {})",
-            self.p50_us, self.p99_us, self.p999_us, self.max_us, self.count
+            "p50 {:9.2} µs  p99 {:9.2} µs  p99.9 {:9.2} µs  max {:10.2} µs  mean {:9.2} µs  (n = {})",
+            self.p50_us, self.p99_us, self.p999_us, self.max_us, self.mean_us, self.count
         )
     }
 }
@@ -86,6 +89,7 @@ mod tests {
         let s = l.summary();
         assert_eq!(s.count, 1000);
         assert!((s.p50_us - 500.0).abs() <= 1.0, "{s:?}");
+        assert!((s.mean_us - 500.5).abs() <= 1.0, "{s:?}");
         assert!((s.p99_us - 990.0).abs() <= 1.0, "{s:?}");
         assert!((s.max_us - 1000.0).abs() <= 1.0, "{s:?}");
         l.record(u64::MAX); // saturates instead of failing

@@ -157,6 +157,18 @@ pub struct Cycle<'q> {
 /// CPU.
 const STATUS_PERIOD_NS: u64 = 1_000_000;
 
+/// One lock-step request, answered (`Cycle::step_request`).
+struct Answered {
+    /// The request and its input were valid.
+    accepted: bool,
+    /// Steps taken.
+    taken: u64,
+    /// From the request's receipt to the answer written [ns].
+    compute_ns: u64,
+    /// When the answer was written [ns, `now_ns`].
+    done_ns: u64,
+}
+
 /// Where one step's input comes from (`Cycle::step_once`).
 #[derive(Clone, Copy)]
 enum StepInput {
@@ -309,17 +321,19 @@ impl<'q> Cycle<'q> {
     /// number of requests served. Every request gets an answer: a refused
     /// one (`FLAG_REQUEST_REJECTED` or `FLAG_INPUT_REJECTED`) takes no step,
     /// and a stop signal ends a request between two steps (`FLAG_STOPPING`).
+    /// The response goes out first: the client's next request waits for it,
+    /// not for the statistics, the status line or the state subscribers,
+    /// which get the same sample right after.
     pub fn serve(&mut self, server: &StepServer) -> usize {
         let mut served = 0;
         while let Ok(Some(request)) = server.receive() {
             let req = *request.payload();
             served += 1;
-            let stepped = self.answer(&req);
+            let answered = self.step_request(&req);
             let _ = request.send_copy(self.sample);
             drop(request);
-            // The client's next request waits for the response, not for
-            // the state subscribers: they get the same sample right after.
-            if stepped {
+            self.account(&answered);
+            if answered.taken > 0 {
                 self.send_state(self.log_every_step);
             }
             let _ = self.ports.wakeup.notify();
@@ -328,12 +342,22 @@ impl<'q> Cycle<'q> {
     }
 
     /// Act on one lock-step request and leave the answer in `self.sample`,
-    /// stamped; returns whether a step was taken, i.e. whether the answer is
-    /// still to be published (every earlier step of the request already is).
+    /// stamped, with its statistics recorded; returns whether a step was
+    /// taken, i.e. whether the answer is still to be published (every
+    /// earlier step of the request already is).
     pub fn answer(&mut self, req: &StepRequest) -> bool {
+        let answered = self.step_request(req);
+        self.account(&answered);
+        answered.taken > 0
+    }
+
+    /// The part of `answer` the response waits for: the steps, the flags,
+    /// the counters and the stamp.
+    fn step_request(&mut self, req: &StepRequest) -> Answered {
         self.stats.requests += 1;
         let mut taken: u64 = 0;
         let mut flags = FLAG_LOCK_STEP;
+        let t0 = now_ns();
         if req.steps > MAX_STEPS_PER_REQUEST || req.reserved != 0 {
             self.stats.requests_rejected += 1;
             flags |= FLAG_REQUEST_REJECTED;
@@ -344,7 +368,6 @@ impl<'q> Cycle<'q> {
             self.gate.accepted += 1;
             flags |= FLAG_CLIENT_INPUT;
             let requested = req.input.to_input();
-            let t0 = now_ns();
             for _ in 0..req.steps {
                 if self.stopping() {
                     flags |= FLAG_STOPPING;
@@ -364,12 +387,8 @@ impl<'q> Cycle<'q> {
                 self.sample.flags = flags;
                 self.sample.input_seq = req.input.seq;
             }
-            let compute = now_ns() - t0;
-            self.stats.compute.record(compute);
-            if let Some(per_step) = compute.checked_div(taken) {
-                self.stats.step_compute.record(per_step);
-            }
         }
+        let done_ns = now_ns();
         if self.stopping() {
             flags |= FLAG_STOPPING;
         }
@@ -377,20 +396,35 @@ impl<'q> Cycle<'q> {
         self.sample.input_seq = req.input.seq;
         self.fill_counters();
         if taken > 0 {
-            self.stamp();
+            self.stamp_at(done_ns);
+        }
+        Answered {
+            accepted: flags & FLAG_CLIENT_INPUT != 0,
+            taken,
+            compute_ns: done_ns - t0,
+            done_ns,
+        }
+    }
+
+    /// The part of `answer` the response does not wait for: the compute
+    /// times and, without a log of every step, the status line's sample.
+    fn account(&mut self, answered: &Answered) {
+        if answered.accepted {
+            self.stats.compute.record(answered.compute_ns);
+        }
+        if let Some(per_step) = answered.compute_ns.checked_div(answered.taken) {
+            self.stats.step_compute.record(per_step);
         }
         // The status line follows the answers even without a CSV.
         if !self.log_every_step {
-            let now = now_ns();
-            if now >= self.status_due_ns || self.stopping() {
-                self.status_due_ns = now + STATUS_PERIOD_NS;
+            if answered.done_ns >= self.status_due_ns || self.stopping() {
+                self.status_due_ns = answered.done_ns + STATUS_PERIOD_NS;
                 self.status_behind = false;
                 self.enqueue_log();
             } else {
                 self.status_behind = true;
             }
         }
-        taken > 0
     }
 
     /// Lock-step, when no request came for a while: send the slow thread
@@ -600,8 +634,14 @@ impl<'q> Cycle<'q> {
 
     /// A new sequence number and the time of publication.
     fn stamp(&mut self) {
+        self.stamp_at(now_ns());
+    }
+
+    /// A new sequence number and the time `at_ns` [ns, `now_ns`], read
+    /// when the sample was written.
+    fn stamp_at(&mut self, at_ns: u64) {
         self.sample.seq += 1;
-        self.sample.monotonic_ns = now_ns();
+        self.sample.monotonic_ns = at_ns;
     }
 
     /// Publish the sample as it is (loan, write, send) and log it if `log`.

@@ -278,6 +278,11 @@ fn clocked_loop(cycle: &mut Cycle, settings: &Settings) -> OverrunCounts {
 /// are served [ns].
 pub const CONTROL_POLL_NS: u64 = 50_000;
 
+/// Lock-step: empty polls of the step service between two reads of the
+/// clock (and of the stop flags); a turn of them takes ~1–2 µs, so a stop
+/// or a due control poll waits at most that long.
+const STEP_POLLS_PER_TURN: u32 = 32;
+
 /// Lock-step: serve step requests until stopped. Spins while requests keep
 /// coming (for a low round-trip time), sleeps 100 µs between polls after
 /// 1 ms without one.
@@ -298,21 +303,28 @@ fn lock_step_loop(cycle: &mut Cycle, settings: &Settings) -> Result<OverrunCount
         if finished || signals::stop_requested() || settings.end_ns.is_some_and(|end| now > end) {
             break;
         }
-        // Step requests are polled on every turn, control requests at most
-        // every `CONTROL_POLL_NS` (an empty poll costs as much as a quarter
-        // of the turn, which a step request arriving meanwhile would wait).
-        let mut served = cycle.serve(&server);
+        // Step requests are polled up to `STEP_POLLS_PER_TURN` times a
+        // turn, without reading the clock in between; control requests at
+        // most every `CONTROL_POLL_NS` (an empty poll costs as much as a
+        // quarter of the turn, which a step request arriving meanwhile
+        // would wait).
+        let mut served = 0;
+        for _ in 0..STEP_POLLS_PER_TURN {
+            served = cycle.serve(&server);
+            if served > 0 {
+                break;
+            }
+            std::hint::spin_loop();
+        }
         if now >= control_due {
             control_due = now + CONTROL_POLL_NS;
             served += cycle.serve_control();
         }
         if served > 0 {
-            last_request = now_ns();
+            last_request = now;
         } else if now - last_request > 1_000_000 {
             cycle.catch_up_status();
             std::thread::sleep(Duration::from_micros(100));
-        } else {
-            std::hint::spin_loop();
         }
     }
     Ok(OverrunCounts::default())
