@@ -71,14 +71,18 @@ def main():
              f"median of {rounds} alternations (each run against the cyclictest runs around it), "
              f"{min(ratios):.2f}–{max(ratios):.2f}"),
         ]
-    ls = json.loads((out / "lockstep.json").read_text())
-    server = json.loads((out / "lockstep-server.json").read_text())
-    rt = ls["round_trip"]
+    ls_runs = int(sys.argv[5])
+    ls = [json.loads((out / f"lockstep-{r}.json").read_text()) for r in range(ls_runs)]
+    server = [json.loads((out / f"lockstep-server-{r}.json").read_text()) for r in range(ls_runs)]
+    rate = [run["steps_per_second"] / 1e3 for run in ls]
+    p50 = [run["round_trip"]["p50_us"] for run in ls]
     rows += [
         ("lock-step round trip, 1 step per request",
-         f"p50 {rt['p50_us']:.2f} µs, p99 {rt['p99_us']:.1f} µs",
-         f"{ls['steps_per_second'] / 1e3:.0f}k steps/s ({ls['steps']} steps); "
-         f"1 / p50 = {1e3 / rt['p50_us']:.0f}k/s; server step {server['step_compute']['p50_us'] * 1e3:.0f} ns p50"),
+         f"{median(rate):.0f}k steps/s",
+         f"median of {ls_runs} runs of {ls[0]['steps']} steps, {min(rate):.0f}k–{max(rate):.0f}k; "
+         f"round trip p50 {median(p50):.2f} µs, p99 {median([r['round_trip']['p99_us'] for r in ls]):.1f} µs, "
+         f"mean {median([r['round_trip']['mean_us'] for r in ls]):.2f} µs; server step "
+         f"{median([s['step_compute']['p50_us'] for s in server]) * 1e3:.0f} ns p50"),
     ]
     why = missing(out, "embedded")
     if why:
@@ -89,7 +93,7 @@ def main():
             rows.append((f"RK4 step on {name}, QEMU `-icount`", rest.split("instructions")[0].strip() + " instructions", ""))
     print(f"Measured {meta['date']} at commit `{meta['commit']}` ({meta['machine']}; load average "
           f"{meta['load_before']} before, {meta['load_after']} after; loop runs {duration} s in {rounds} pieces, "
-          f"{lockstep_steps} lock-step steps{', --quick' if core['quick'] else ''}):\n")
+          f"{sys.argv[5]} × {lockstep_steps} lock-step steps{', --quick' if core['quick'] else ''}):\n")
     print("| figure | value | ratio / notes |")
     print("|---|---|---|")
     for r in rows:

@@ -3,9 +3,9 @@
 # ratios measured side by side in that run, the date, commit and load.
 # Figures, not pass/fail.
 #
-#   benches/table.sh           # 8 alternations of 6 s loop runs, 200 000 lock-step steps, QEMU icounts (~3 min)
+#   benches/table.sh           # 8 alternations of 6 s loop runs, 5 runs of 200 000 lock-step steps, QEMU icounts (~3 min)
 #   benches/table.sh --quick   # every row with short runs (rough figures; tests/bench_table.rs)
-#   DURATION=60 ROUNDS=10 benches/table.sh   # total loop time [s], alternations
+#   DURATION=60 ROUNDS=10 LOCKSTEP_RUNS=9 benches/table.sh   # total loop time [s], alternations, lock-step runs
 #
 # Rows: the core (target/release/examples/table: evaluation, RK4 step,
 # linear step, offline `simulate` loop with CSV of every channel); the 1 kHz
@@ -13,7 +13,8 @@
 # monitor client, each SCHED_FIFO 80 on CPU 1, cyclictest first and last:
 # each run's median against the mean of the two cyclictest medians around
 # it, and the median of those ratios); the lock-step round trip
-# (server CPU 1, client CPU 0, 1 step per request); the firmware's
+# (server CPU 1, client CPU 0, 1 step per request; the median of
+# LOCKSTEP_RUNS runs and their range); the firmware's
 # instructions per RK4 step on both QEMU machines (tests/embedded_qemu.rs).
 # A tool that is missing (cyclictest, qemu-system-arm) leaves its row
 # "not measured" with the reason. Needs root for SCHED_FIFO and mlock
@@ -24,13 +25,13 @@ cd "$(dirname "$0")/.."
 QUICK=""
 if [ "${1:-}" = "--quick" ]; then QUICK=--quick; fi
 if [ -n "$QUICK" ]; then
-    DURATION=${DURATION:-2}; ROUNDS=${ROUNDS:-1}; LOCKSTEP_STEPS=${LOCKSTEP_STEPS:-20000}
+    DURATION=${DURATION:-2}; ROUNDS=${ROUNDS:-1}; LOCKSTEP_STEPS=${LOCKSTEP_STEPS:-20000}; LOCKSTEP_RUNS=${LOCKSTEP_RUNS:-1}
 else
-    DURATION=${DURATION:-48}; ROUNDS=${ROUNDS:-8}; LOCKSTEP_STEPS=${LOCKSTEP_STEPS:-200000}
+    DURATION=${DURATION:-48}; ROUNDS=${ROUNDS:-8}; LOCKSTEP_STEPS=${LOCKSTEP_STEPS:-200000}; LOCKSTEP_RUNS=${LOCKSTEP_RUNS:-5}
 fi
 OUT=${OUT:-target/table}
 mkdir -p "$OUT"
-rm -f "$OUT"/*-missing.txt "$OUT"/cyclictest-*.txt "$OUT"/run-*.json  # a previous run's
+rm -f "$OUT"/*-missing.txt "$OUT"/cyclictest-*.txt "$OUT"/run-*.json "$OUT"/lockstep*.json  # a previous run's
 if [ -z "${HALFCAR_TABLE_NO_BUILD:-}" ]; then
     cargo build --release -q -p halfcar
     cargo build --release -q -p halfcar-suite --example table
@@ -71,12 +72,16 @@ else
     echo "cyclictest missing (apt-get install rt-tests)" > "$OUT/loop-missing.txt"
 fi
 
-echo "== lock-step, ${LOCKSTEP_STEPS} steps" >&2
-prefix="table-lockstep-$$"
-$B run --lock-step --cpu 1 --priority 80 --service-prefix "$prefix" --json --quiet > "$OUT/lockstep-server.json" &
-server=$!
-$B client --service-prefix "$prefix" --cpu 0 --json lock-step --steps "$LOCKSTEP_STEPS" > "$OUT/lockstep.json"
-kill -TERM "$server"; wait "$server"
+# Several runs, each with a server of its own: one run's steps per second
+# moves by ±5% on this VM; the table gives the median and the range.
+for r in $(seq 0 $((LOCKSTEP_RUNS - 1))); do
+    echo "== lock-step $r, ${LOCKSTEP_STEPS} steps" >&2
+    prefix="table-lockstep-$$-$r"
+    $B run --lock-step --cpu 1 --priority 80 --service-prefix "$prefix" --json --quiet > "$OUT/lockstep-server-$r.json" &
+    server=$!
+    $B client --service-prefix "$prefix" --cpu 0 --json lock-step --steps "$LOCKSTEP_STEPS" > "$OUT/lockstep-$r.json"
+    kill -TERM "$server"; wait "$server"
+done
 
 if [ -n "$QUICK" ]; then
     echo "skipped (--quick)" > "$OUT/embedded-missing.txt"
@@ -90,4 +95,4 @@ else
 fi
 echo "load_after=$(cut -d' ' -f1-3 /proc/loadavg)" >> "$OUT/meta.txt"
 
-python3 benches/table.py "$OUT" "$DURATION" "$LOCKSTEP_STEPS" "$ROUNDS"
+python3 benches/table.py "$OUT" "$DURATION" "$LOCKSTEP_STEPS" "$ROUNDS" "$LOCKSTEP_RUNS"
