@@ -41,10 +41,14 @@ def main():
          f"{core['csv_row_format_ns']:.0f} ns",
          f"{core['csv_numbers_per_row']} numbers, {core['csv_row_bytes']:.0f} bytes; "
          f"{core['csv_row_format_ns'] / core['csv_numbers_per_row']:.1f} ns per number"),
+        ("writing one CSV row's bytes to a new file (the writer's page-cache writes)",
+         f"{core['csv_row_write_best_ns']:.0f} ns",
+         f"best of the runs; median {core['csv_row_write_median_ns']:.0f} ns "
+         f"({core['csv_row_write_median_ns'] / core['csv_row_bytes']:.2f} ns per byte)"),
         (f"best `simulate` with a CSV of every channel can do on {core['cores']:.0f} cores",
          f"{core['offline_csv_bound_step_ns']:.0f} ns per step",
          f"{core['offline_csv_bound_real_time_factor']:.0f}× real time: "
-         "(loop without CSV + one row's formatting) / cores"),
+         "(loop without CSV + one row's formatting + its best write) / cores"),
         (f"one linear step (22 states, 6 inputs, {core['linear_kernel']} kernel)",
          f"{core['linear_step_ns']:.0f} ns", f"{core['linear_step_ns'] / core['rk4_step_ns']:.2f}× the RK4 step"),
     ]

@@ -2,7 +2,8 @@
 //! one model evaluation, one RK4 step, one linear step, and the offline
 //! `simulate` loop (CSV of every channel) per step and × real time, with
 //! their ratios measured side by side in this run, and what formatting one
-//! CSV row costs on one thread. Figures, not pass/fail.
+//! CSV row and writing its bytes cost on one thread. Figures, not
+//! pass/fail.
 //!
 //! Prints one JSON object on stdout. `--quick`: fewer rounds and a shorter
 //! offline run (to check that everything runs; the figures are rough).
@@ -13,10 +14,11 @@ use halfcar_core::record::{row, ROW_LEN};
 use halfcar_core::{
     equilibrium, ContactLaw, Evaluation, Input, LinearPlant, Plant, Simulator, StepConfig,
 };
-use halfcar_sim::record::{append_csv_row, Recorder};
+use halfcar_sim::record::{append_csv_row, start_writeback, Recorder};
 use halfcar_sim::run::plant_for;
 use halfcar_sim::{Scenario, Sources};
 use std::hint::black_box;
+use std::io::Write;
 use std::time::Instant;
 
 #[path = "interleaved.rs"]
@@ -171,19 +173,45 @@ fn main() {
         best(long, Recording::Nothing),
         best(short, Recording::Nothing),
     );
+    // Writing the CSV's bytes to a new file as the writer does: a batch's
+    // text at a time into the page cache, then its writeback started. On
+    // this VM a page the guest has not touched for a while costs the host
+    // a fault, so the same writes take from ~1 to ~30 ns per byte from one
+    // run to the next; the best and the median of `reps` are given.
+    let batches = ((long - short) / dt / rows.len() as f64).ceil() as usize;
+    let mut write_ns: Vec<f64> = (0..reps)
+        .map(|_| {
+            let path = dir.join("write.csv");
+            let mut file = std::fs::File::create(&path).expect("temporary file");
+            let t = Instant::now();
+            let mut written = 0;
+            for _ in 0..batches {
+                file.write_all(&text).expect("write");
+                written += text.len() as u64;
+                start_writeback(&file, written);
+            }
+            let ns = t.elapsed().as_secs_f64() * 1e9 / (batches * rows.len()) as f64;
+            drop(file);
+            let _ = std::fs::remove_file(&path);
+            ns
+        })
+        .collect();
+    write_ns.sort_by(f64::total_cmp);
+    let (write_best_ns, write_median_ns) = (write_ns[0], write_ns[write_ns.len() / 2]);
     let _ = std::fs::remove_dir_all(&dir);
     let per_step = |l: f64, s: f64| (l - s) * 1e9 / ((long - short) / dt);
     let offline_ns = per_step(long_s, short_s);
     let offline_trace_ns = per_step(long_trace_s, short_trace_s);
     let offline_bare_ns = per_step(long_bare_s, short_bare_s);
     // With a CSV of every step, each step costs the loop and its row
-    // (`offline_trace_ns`) on the run's thread and a row's formatting on
-    // the writer and its helper: on `cores` cores no schedule does better
-    // than the total spread over all of them, nor than the run's thread.
+    // (`offline_trace_ns`) on the run's thread, a row's formatting on the
+    // writer and its helper, and the writing of its bytes on the writer:
+    // on `cores` cores no schedule does better than the total spread over
+    // all of them, nor than the run's thread (the best write is taken).
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get()) as f64;
-    let bound_ns = ((offline_trace_ns + format_ns) / cores)
+    let bound_ns = ((offline_trace_ns + format_ns + write_best_ns) / cores)
         .max(offline_trace_ns)
-        .max(format_ns / cores.min(2.0));
+        .max((format_ns + write_best_ns) / cores.min(2.0));
 
     let json = serde_json::json!({
         "quick": quick,
@@ -209,6 +237,8 @@ fn main() {
         "offline_csv_bound_real_time_factor": dt * 1e9 / bound_ns,
         "csv_bytes_short_run": csv_bytes,
         "csv_row_format_ns": format_ns,
+        "csv_row_write_best_ns": write_best_ns,
+        "csv_row_write_median_ns": write_median_ns,
         "csv_row_bytes": row_bytes,
         "csv_numbers_per_row": ROW_LEN,
     });

@@ -6,7 +6,7 @@ use halfcar_suite::{halfcar_bin, temp_dir};
 use std::process::Command;
 
 /// The rows the table must have (the start of each row's first cell).
-const ROWS: [&str; 15] = [
+const ROWS: [&str; 16] = [
     "one model evaluation",
     "one RK4 step at 1 ms",
     "offline `simulate` loop per step",
@@ -14,6 +14,7 @@ const ROWS: [&str; 15] = [
     "offline loop without CSV",
     "offline loop recording nothing",
     "formatting one CSV row",
+    "writing one CSV row's bytes",
     "best `simulate` with a CSV of every channel",
     "one linear step",
     "1 kHz cyclictest wake-up p50",

@@ -224,7 +224,7 @@ impl Sink for CsvSink {
 /// last page, which the next batch appends to, is left alone (including it
 /// made those appends wait ~10 ms each). Advisory: where it fails or does
 /// not exist, `sync_data` still does all the work.
-fn start_writeback(file: &std::fs::File, end: u64) {
+pub fn start_writeback(file: &std::fs::File, end: u64) {
     #[cfg(target_os = "linux")]
     {
         use std::os::fd::AsRawFd;
