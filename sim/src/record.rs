@@ -5,10 +5,11 @@
 //! The CSV is formatted and written by a thread of its own (`batch`), fed
 //! with batches of rows through a bounded channel (the run waits only when
 //! the writer is a whole queue behind), so the run and the formatting share
-//! the machine's cores. Formatting costs three to four times the model step,
-//! so the writer formats the second half of each large batch on a helper
-//! thread while it formats the first: when the run waits for the writer,
-//! both cores format. Memory is bounded whatever the duration. The header
+//! the machine's cores. Formatting costs two to three times the model step,
+//! so a helper thread formats part of each large batch while the writer
+//! writes the previous batch and formats the rest (`CsvSink`): when the run
+//! waits for the writer, both cores work. Memory is bounded whatever the
+//! duration. The header
 //! is `name [unit]` per column; every number is written in the shortest
 //! form that reads back to the same bits (integers without a fraction, e.g.
 //! the step count; others as `zmij` prints them, e.g. `0.001`, `1.5e-7`;
@@ -63,7 +64,8 @@ pub fn append_csv_row(text: &mut Vec<u8>, row: &[f64]) {
 /// (keeping `-0` apart from `0`), anything else in its shortest form.
 fn number<'a>(v: f64, float: &'a mut zmij::Buffer, int: &'a mut itoa::Buffer) -> &'a str {
     const EXACT: f64 = 9_007_199_254_740_992.0; // 2^53
-    if v == v.trunc() && v.abs() < EXACT && !(v == 0.0 && v.is_sign_negative()) {
+                                                // `as` truncates (a cast both ways, not a call of `trunc`).
+    if v.abs() < EXACT && (v as i64) as f64 == v && !(v == 0.0 && v.is_sign_negative()) {
         int.format(v as i64)
     } else if v.is_finite() {
         float.format_finite(v)
@@ -127,16 +129,34 @@ impl Drop for Helper {
 }
 
 /// Writes record rows as CSV lines on the writer thread (and its helper).
+///
+/// A large batch is formatted in two parts, the last `share / SHARES` of
+/// its rows on the helper, and written to the file while the next batch is
+/// formatted: the writer writes the previous batch's text while the helper
+/// formats its part of this one, then formats its own part. The share
+/// follows the two threads' work (the writer's part includes the writes,
+/// which cost from a fifth to most of a row's formatting on this VM): one
+/// step more to the helper when its part was ready before the writer's, one
+/// less when the writer had to wait for it.
 struct CsvSink {
     out: std::io::BufWriter<std::fs::File>,
     shown: String,
     helper: Option<Helper>,
-    /// The rows and text of a batch's two halves (reused batch after batch).
+    /// The helper's rows and text, when it does not have them.
     rows: Rows,
-    text: [Vec<u8>; 2],
+    spare: Vec<u8>,
+    /// The text of the last batch, not written yet: the writer's part and
+    /// the helper's.
+    pending: [Vec<u8>; 2],
+    /// The helper's share of a batch [1 / SHARES].
+    share: usize,
     /// Bytes written so far [B].
     written: u64,
 }
+
+/// The unit of the helper's share of a batch, and its bounds.
+const SHARES: usize = 64;
+const SHARE_RANGE: std::ops::RangeInclusive<usize> = 8..=56;
 
 fn append_csv_rows(text: &mut Vec<u8>, rows: &[[f64; ROW_LEN]]) {
     for r in rows {
@@ -145,41 +165,86 @@ fn append_csv_rows(text: &mut Vec<u8>, rows: &[[f64; ROW_LEN]]) {
 }
 
 impl CsvSink {
-    /// Format `rows` into `self.text`, the second half on the helper when
-    /// there are enough of them.
-    fn format(&mut self, rows: &[[f64; ROW_LEN]]) {
-        let [first, second] = &mut self.text;
-        first.clear();
-        second.clear();
-        let (a, b) = rows.split_at(if rows.len() < SPLIT_ROWS {
-            rows.len()
-        } else {
-            rows.len() / 2
-        });
-        if b.is_empty() {
-            append_csv_rows(first, a);
-            return;
+    /// A sink appending to `out` (`shown` in errors), `written` bytes in.
+    fn new(out: std::io::BufWriter<std::fs::File>, shown: String, written: u64) -> CsvSink {
+        CsvSink {
+            out,
+            shown,
+            helper: Helper::start(),
+            rows: Vec::new(),
+            spare: Vec::new(),
+            pending: Default::default(),
+            share: SHARES / 2,
+            written,
         }
+    }
+
+    /// Write the pending text to the file and start its writeback.
+    fn write_pending(&mut self) -> Result<()> {
+        for text in &mut self.pending {
+            self.out
+                .write_all(text)
+                .with_context(|| format!("cannot write {}", self.shown))?;
+            self.written += text.len() as u64;
+            text.clear();
+        }
+        self.out
+            .flush()
+            .with_context(|| format!("cannot write {}", self.shown))?;
+        start_writeback(self.out.get_ref(), self.written);
+        Ok(())
+    }
+
+    /// Hand the last part of `rows` to the helper; returns the rows left
+    /// for this thread (all of them when there are few, or no helper).
+    fn hand_over<'r>(&mut self, rows: &'r [[f64; ROW_LEN]]) -> (&'r [[f64; ROW_LEN]], bool) {
+        if rows.len() < SPLIT_ROWS {
+            return (rows, false);
+        }
+        let (mine, theirs) = rows.split_at(rows.len() - rows.len() * self.share / SHARES);
         let handed = self.helper.as_ref().is_some_and(|h| {
-            let mut half = std::mem::take(&mut self.rows);
-            half.clear();
-            half.extend_from_slice(b);
-            let text = std::mem::take(second);
+            let mut part = std::mem::take(&mut self.rows);
+            part.clear();
+            part.extend_from_slice(theirs);
+            let text = std::mem::take(&mut self.spare);
             h.work
                 .as_ref()
-                .is_some_and(|w| w.send((half, text)).is_ok())
+                .is_some_and(|w| w.send((part, text)).is_ok())
         });
-        append_csv_rows(first, a);
-        let back = handed.then(|| self.helper.as_ref().map(|h| h.done.recv()));
-        match back.flatten() {
-            Some(Ok((half, text))) => {
-                self.rows = half;
-                *second = text;
+        if handed {
+            (mine, true)
+        } else {
+            self.helper = None;
+            (rows, false)
+        }
+    }
+
+    /// The helper's text of its part of `rows` into `pending[1]`, and the
+    /// next share; formats the part here if the helper stopped.
+    fn take_back(&mut self, rows: &[[f64; ROW_LEN]]) {
+        let Some(helper) = self.helper.as_ref() else {
+            return;
+        };
+        let (back, early) = match helper.done.try_recv() {
+            Ok(back) => (Ok(back), true),
+            Err(_) => (helper.done.recv(), false),
+        };
+        match back {
+            Ok((part, text)) => {
+                self.rows = part;
+                self.spare = std::mem::replace(&mut self.pending[1], text);
+                self.share = if early {
+                    self.share + 1
+                } else {
+                    self.share - 1
+                }
+                .clamp(*SHARE_RANGE.start(), *SHARE_RANGE.end());
             }
-            // No helper, or it stopped: this thread does it all.
-            _ => {
+            // It stopped: this thread does its part too.
+            Err(_) => {
                 self.helper = None;
-                append_csv_rows(first, b);
+                let theirs = &rows[rows.len() - rows.len() * self.share / SHARES..];
+                append_csv_rows(&mut self.pending[1], theirs);
             }
         }
     }
@@ -190,29 +255,29 @@ impl Sink for CsvSink {
     type Done = ();
 
     fn write(&mut self, rows: &[[f64; ROW_LEN]]) -> Result<()> {
-        self.format(rows);
-        for text in &self.text {
-            self.out
-                .write_all(text)
-                .with_context(|| format!("cannot write {}", self.shown))?;
-            self.written += text.len() as u64;
+        let (mine, handed) = self.hand_over(rows);
+        self.write_pending()?;
+        append_csv_rows(&mut self.pending[0], mine);
+        if handed {
+            self.take_back(rows);
+        } else {
+            // A small batch (a live run's) is written at once, so the file
+            // follows the run.
+            self.write_pending()?;
         }
-        self.out
-            .flush()
-            .with_context(|| format!("cannot write {}", self.shown))?;
-        start_writeback(self.out.get_ref(), self.written);
         Ok(())
     }
 
+    fn idle(&mut self) -> Result<()> {
+        self.write_pending()
+    }
+
     fn finish(mut self) -> Result<()> {
-        let shown = &self.shown;
-        self.out
-            .flush()
-            .with_context(|| format!("cannot write {shown}"))?;
+        self.write_pending()?;
         self.out
             .get_ref()
             .sync_data()
-            .with_context(|| format!("cannot write {shown}"))
+            .with_context(|| format!("cannot write {}", self.shown))
     }
 }
 
@@ -262,14 +327,7 @@ impl CsvRows {
         let header = format!("{}\n", csv_header());
         out.write_all(header.as_bytes())
             .with_context(|| format!("cannot write {}", path.display()))?;
-        let sink = CsvSink {
-            out,
-            shown: path.display().to_string(),
-            helper: Helper::start(),
-            rows: Vec::new(),
-            text: Default::default(),
-            written: header.len() as u64,
-        };
+        let sink = CsvSink::new(out, path.display().to_string(), header.len() as u64);
         Ok(CsvRows {
             path: path.to_path_buf(),
             writer: Some(Batched::start(
@@ -480,5 +538,56 @@ mod tests {
             written == expected,
             "the rows differ from one thread's text"
         );
+    }
+
+    #[test]
+    fn batches_of_every_size_are_written_whole_and_in_order() {
+        let dir = std::env::temp_dir().join(format!("halfcar-csv-sizes-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("rows.csv");
+        let file = std::fs::File::create(&path).unwrap();
+        let mut sink = CsvSink::new(std::io::BufWriter::new(file), "rows.csv".into(), 0);
+        // Large batches (split, written one batch late) between small ones
+        // (written at once), an idle period, and enough large ones for the
+        // helper's share to move away from a half.
+        let sizes = [1024, 5, 1024, 1024, SPLIT_ROWS - 1, SPLIT_ROWS, 3000, 1]
+            .into_iter()
+            .chain([1024; 12]);
+        let mut expected = Vec::new();
+        let mut shares = std::collections::BTreeSet::new();
+        let mut next = 0usize;
+        for (k, n) in sizes.enumerate() {
+            let rows: Vec<[f64; ROW_LEN]> = (next..next + n)
+                .map(|i| std::array::from_fn(|c| (i * ROW_LEN + c) as f64 / 3.0))
+                .collect();
+            next += n;
+            sink.write(&rows).unwrap();
+            if n < SPLIT_ROWS {
+                // Everything handed over so far is in the file.
+                let on_disk = std::fs::metadata(&path).unwrap().len() as usize;
+                append_csv_rows(&mut expected, &rows);
+                assert_eq!(on_disk, expected.len(), "batch {k} of {n} rows");
+            } else {
+                append_csv_rows(&mut expected, &rows);
+            }
+            if k == 3 {
+                sink.idle().unwrap();
+                let on_disk = std::fs::metadata(&path).unwrap().len() as usize;
+                assert_eq!(on_disk, expected.len(), "after an idle period");
+            }
+            shares.insert(sink.share);
+        }
+        sink.finish().unwrap();
+        let written = std::fs::read(&path).unwrap();
+        std::fs::remove_dir_all(&dir).unwrap();
+        assert!(
+            written == expected,
+            "the file differs from one thread's text"
+        );
+        assert!(
+            shares.len() > 1,
+            "the helper's share never moved: {shares:?}"
+        );
+        assert!(shares.iter().all(|s| SHARE_RANGE.contains(s)), "{shares:?}");
     }
 }
