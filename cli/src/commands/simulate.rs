@@ -91,6 +91,9 @@ pub fn run(args: Args) -> Result<ExitCode> {
     }
     let mut crossing = Crossing::new(SPEED_80_KMH);
     let mut progress = Progress::new(steps, &scenario.name);
+    // The run's wall time ends when its files are written (the writer
+    // threads may be batches behind the loop), not when the loop ends.
+    let started = Instant::now();
     let stats = halfcar_sim::run(
         &mut plant,
         model,
@@ -99,6 +102,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
     )?;
     progress.finish();
     let recording = recorder.finish()?.mcap;
+    let wall_time = started.elapsed().as_secs_f64();
     let final_speed = plant.outputs().speed;
     let events = plant.events();
 
@@ -128,7 +132,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
     let t_r = scenario.drive.torque(scenario.duration)[1];
     // Drag and bearing friction vanish in the linear model at rest.
     let terminal = (kind == PlantKind::Nonlinear).then(|| terminal_speed(model, t_r));
-    let real_time_factor = scenario.duration / stats.wall_time.max(1e-12);
+    let real_time_factor = scenario.duration / wall_time.max(1e-12);
     let summary = json!({
         "scenario": scenario.name,
         "wings": scenario.wings,
@@ -141,7 +145,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
         "final_speed_mps": final_speed,
         "final_speed_kmh": final_speed * 3.6,
         "terminal_speed_mps": terminal,
-        "wall_time_s": stats.wall_time,
+        "wall_time_s": wall_time,
         "real_time_factor": real_time_factor,
         "csv": csv,
         "pictures": pictures,
@@ -186,8 +190,8 @@ pub fn run(args: Args) -> Result<ExitCode> {
         None => println!("terminal speed  not defined for the linear model (no drag at rest)"),
     }
     println!(
-        "wall time       {:.3} s ({real_time_factor:.0}x real time)",
-        stats.wall_time
+        "wall time       {wall_time:.3} s ({real_time_factor:.0}x real time; the run and its files, \
+         without the pictures)"
     );
     if let Some(t) = events.overturned_at {
         println!("WARNING         the car overturned (frame beyond ±90°) at t = {t:.3} s");
