@@ -5,7 +5,8 @@
 //! firmware's flash and peak stack stay within the budget of issue 5 and
 //! match the tables in docs/embedded.md and the README (within 2%), and the
 //! instructions per RK4 step on each machine are counted (QEMU
-//! `-icount shift=0`) and printed.
+//! `-icount shift=0`), printed, and match docs/embedded.md and the README
+//! (within 2%).
 //!
 //! Each firmware is built once per test run (release, into
 //! firmware/target/<cpu>, cargo's cache makes a rebuild cheap).
@@ -339,6 +340,60 @@ fn instructions_per_rk4_step_are_counted_on_both_machines() {
             "{}: implausible {per_step} instructions per step",
             cpu.name()
         );
+    }
+}
+
+/// The documented instructions per RK4 step on `cpu`: the first number of
+/// its row in docs/embedded.md's instruction table, and the README's
+/// `231 004 instructions (M4F), 15 359 (M7)`.
+fn documented_instructions(cpu: Cpu) -> [(&'static str, u64); 2] {
+    let read = |file: &str| std::fs::read_to_string(root().join(file)).expect("read the docs");
+    let number = |cell: &str| -> u64 {
+        let digits: String = cell.chars().filter(char::is_ascii_digit).collect();
+        digits.parse().expect("an instruction count")
+    };
+    let docs = read("docs/embedded.md");
+    let row = docs
+        .lines()
+        .find(|l| l.starts_with(&format!("| {}, `{}`", row_name(cpu), cpu.machine())))
+        .unwrap_or_else(|| panic!("docs/embedded.md: no instruction row for {}", row_name(cpu)));
+    let in_docs = number(row.split('|').nth(2).expect("a count column"));
+    let readme = read("README.md");
+    let row = readme
+        .lines()
+        .find(|l| l.starts_with("| RK4 step on the firmware"))
+        .expect("README.md: no `RK4 step on the firmware` row");
+    let tag = match cpu {
+        Cpu::CortexM4 => "(M4F)",
+        Cpu::CortexM7 => "(M7)",
+    };
+    let cell = row.split('|').nth(2).expect("a value column");
+    let part = cell
+        .split(',')
+        .find(|p| p.contains(tag))
+        .unwrap_or_else(|| panic!("README.md: no {tag} count in `{cell}`"));
+    let in_readme = number(part.split('(').next().unwrap_or(part));
+    [("docs/embedded.md", in_docs), ("README.md", in_readme)]
+}
+
+#[test]
+#[cfg_attr(
+    not(has_qemu),
+    ignore = "needs qemu-system-arm and the thumbv7em-none-eabihf target: bash .ci/setup.d/30-embedded.sh"
+)]
+fn documented_instruction_counts_match_the_measurement() {
+    for cpu in [Cpu::CortexM4, Cpu::CortexM7] {
+        let measured = instructions_per_step(firmware(cpu));
+        for (file, documented) in documented_instructions(cpu) {
+            let drift = (documented as f64 - measured as f64).abs() / measured as f64;
+            assert!(
+                drift <= 0.02,
+                "{file}, {}: documented {documented} instructions per RK4 step, measured \
+                 {measured} ({:.1}% off): update it",
+                row_name(cpu),
+                drift * 100.0
+            );
+        }
     }
 }
 
