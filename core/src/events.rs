@@ -7,12 +7,13 @@
 //! Checking costs two comparisons per step (a cosine only while the frame
 //! is pitched beyond ±90°).
 
-use core::f64::consts::FRAC_PI_2;
+use crate::real::consts::FRAC_PI_2;
+use crate::real::Real;
 
 /// Both tires off the road for longer than this [s] is the `airborne`
 /// event: 0.5 s is a free fall of 1.2 m; a bump or kerb lifts a wheel for
 /// tens of milliseconds.
-pub const AIRBORNE_TIME: f64 = 0.5;
+pub const AIRBORNE_TIME: Real = 0.5;
 
 /// Events since the start or the last reset.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -20,12 +21,12 @@ pub const AIRBORNE_TIME: f64 = 0.5;
 pub struct Events {
     /// Time [s] at which the frame first pitched beyond ±90° (upside down:
     /// `cos θ_f < 0`).
-    pub overturned_at: Option<f64>,
+    pub overturned_at: Option<Real>,
     /// Time [s] at which both tires had first been off the road (no normal
     /// force) for `AIRBORNE_TIME`.
-    pub airborne_at: Option<f64>,
+    pub airborne_at: Option<Real>,
     /// Since when both tires are off the road [s], if they are.
-    off_road_since: Option<f64>,
+    off_road_since: Option<Real>,
 }
 
 impl Events {
@@ -71,8 +72,11 @@ impl Events {
     /// Record the state at `time` [s]: frame pitch `theta_f` [rad] and the
     /// tire normal forces [N].
     #[inline]
-    pub(crate) fn observe(&mut self, time: f64, theta_f: f64, normal_forces: [f64; 2]) {
-        if self.overturned_at.is_none() && theta_f.abs() > FRAC_PI_2 && libm::cos(theta_f) < 0.0 {
+    pub(crate) fn observe(&mut self, time: Real, theta_f: Real, normal_forces: [Real; 2]) {
+        if self.overturned_at.is_none()
+            && theta_f.abs() > FRAC_PI_2
+            && crate::real::cos(theta_f) < 0.0
+        {
             self.overturned_at = Some(time);
         }
         if normal_forces[0] <= 0.0 && normal_forces[1] <= 0.0 {
@@ -104,7 +108,7 @@ mod tests {
         e.observe(2.1, 0.1, [0.0, 0.0]);
         assert_eq!(e.airborne_at, Some(2.1));
         // Pitched past 90°, and a full turn back upright is not upside down.
-        e.observe(2.2, 2.0 * core::f64::consts::PI, [1.0, 1.0]);
+        e.observe(2.2, 2.0 * crate::real::consts::PI, [1.0, 1.0]);
         assert!(!e.overturned());
         e.observe(2.3, -2.0, [1.0, 1.0]);
         e.observe(2.4, 0.0, [1.0, 1.0]);

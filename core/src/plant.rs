@@ -7,6 +7,7 @@ use crate::grip::GripSource;
 use crate::linear::{LinearPlant, LinearizeError};
 use crate::model::Model;
 use crate::outputs::Outputs;
+use crate::real::Real;
 use crate::simulator::{check_start, Plant, Simulator, StepConfig, StepError};
 use crate::state::{Input, State};
 use core::fmt;
@@ -116,7 +117,7 @@ impl AnyPlant {
 
     /// Restart at `state` with `input` in effect, the clock at `time` [s].
     /// On `Err` nothing changes.
-    pub fn reset(&mut self, state: State, input: Input, time: f64) -> Result<(), StepError> {
+    pub fn reset(&mut self, state: State, input: Input, time: Real) -> Result<(), StepError> {
         check_start(&state, &self.config().bounds)?;
         match self {
             AnyPlant::Nonlinear(p) => p.reset(state, input, time),
@@ -173,7 +174,7 @@ impl Plant for AnyPlant {
         }
     }
 
-    fn time(&self) -> f64 {
+    fn time(&self) -> Real {
         match self {
             AnyPlant::Nonlinear(p) => p.time(),
             AnyPlant::Linear(p) => p.time(),

@@ -1,11 +1,13 @@
 //! The number the model computes in, and its elementary functions, in one
 //! place.
 //!
-//! Every state, parameter, force and output of the model (`model/`, the
-//! integrator, the simulator, state, params, outputs, grip, road, bounds)
-//! is a [`Real`], and those modules call `sin`, `cos`, `sqrt`, … only
-//! through this module (`events`, `plant` and `signals` are not converted
-//! yet: docs/embedded.md).
+//! Every state, parameter, force, output, time and threshold of the step
+//! path (`model/`, the integrator, the simulator, state, params, outputs,
+//! grip, road, bounds, events, plant and the signal bench with its noise
+//! generator) is a [`Real`], and those modules call `sin`, `cos`, `sqrt`,
+//! `ln`, … only through this module (`core/tests/real_only.rs` keeps it
+//! so). The host-side analyses (equilibrium, linearization and the linear
+//! plant, modes, FRF) and the record row stay `f64` (docs/embedded.md).
 //! Today `Real` is `f64` everywhere (host, firmware, FMU and C ABI agree
 //! bit for bit). A single-precision build, for cores whose FPU has only
 //! `f32` (Cortex-M4F), would change this module (the alias, `consts` and
@@ -54,6 +56,12 @@ pub fn fabs(x: Real) -> Real {
 #[inline(always)]
 pub fn atan2(y: Real, x: Real) -> Real {
     libm::atan2(y, x)
+}
+
+/// `ln x`, the natural logarithm (`x > 0`).
+#[inline(always)]
+pub fn ln(x: Real) -> Real {
+    libm::log(x)
 }
 
 /// `√(x² + y²)` without undue overflow.

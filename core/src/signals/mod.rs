@@ -30,7 +30,8 @@
 //!
 //! Guarantees: no allocation (capacity `N` and the delay line length `D`
 //! are in the type), no panic, no clock, the same numbers on every target
-//! (integer PRNG plus `libm`, module [`rng`]).
+//! (an integer PRNG, module [`rng`], and the elementary functions of
+//! [`crate::real`]).
 //!
 //! ```
 //! use halfcar_core::signals::{Activation, Effect, Signal, SignalBench, Target};
@@ -51,6 +52,7 @@ pub mod rng;
 
 use crate::coords::{INPUT_NAMES, NU};
 use crate::outputs::{Outputs, N_CHANNELS};
+use crate::real::Real;
 use crate::state::Input;
 use core::fmt;
 use rng::Rng;
@@ -124,26 +126,26 @@ pub enum Dropout {
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum Effect {
     /// Override: `y = v`.
-    Replace(f64),
+    Replace(Real),
     /// Override: `y = x + v`.
-    Add(f64),
+    Add(Real),
     /// Override: `y = v x`.
-    Multiply(f64),
+    Multiply(Real),
     /// Fault, stuck at a value: `y = v`.
-    StuckAt(f64),
+    StuckAt(Real),
     /// Fault, stuck at the value at activation: `y_k = x_a`, `a` the first
     /// active sample.
     StuckLast,
     /// Fault, offset: `y = x + b`.
-    Offset(f64),
+    Offset(Real),
     /// Fault, gain: `y = k x`.
-    Gain(f64),
+    Gain(Real),
     /// Fault, white Gaussian noise: `y_k = x_k + σ n_j`, `n_j` the `j`-th
     /// standard normal of the generator seeded with `seed`, `j` counting
     /// active samples from 0.
     Noise {
         /// Standard deviation `σ` ≥ 0, in the target's unit.
-        std_dev: f64,
+        std_dev: Real,
         /// Seed of the generator (`rng::Rng::new`).
         seed: u64,
     },
@@ -155,10 +157,10 @@ pub enum Effect {
     Delay(u32),
     /// Fault, quantisation to steps of `q > 0`: `y = q · round(x / q)`
     /// (halves away from zero).
-    Quantize(f64),
+    Quantize(Real),
     /// Fault, rate limit `r > 0` [unit/s]: `y_k = y_{k−1} + clamp(x_k −
     /// y_{k−1}, −r Δt, r Δt)`, `Δt = t_k − t_{k−1}`.
-    RateLimit(f64),
+    RateLimit(Real),
 }
 
 impl Effect {
@@ -233,9 +235,9 @@ pub enum Activation {
     /// For samples at times `start ≤ t < end` [s] (`end` may be infinite).
     Window {
         /// First time [s].
-        start: f64,
+        start: Real,
         /// End time [s], excluded.
-        end: f64,
+        end: Real,
     },
     /// While the host says so ([`SignalBench::set_active`]); off at first.
     Manual,
@@ -243,15 +245,15 @@ pub enum Activation {
 
 impl Activation {
     /// Active for `start ≤ t < end` [s].
-    pub const fn window(start: f64, end: f64) -> Activation {
+    pub const fn window(start: Real, end: Real) -> Activation {
         Activation::Window { start, end }
     }
 
     /// Active from `start` [s] on.
-    pub const fn from(start: f64) -> Activation {
+    pub const fn from(start: Real) -> Activation {
         Activation::Window {
             start,
-            end: f64::INFINITY,
+            end: Real::INFINITY,
         }
     }
 }
@@ -334,12 +336,12 @@ struct Slot<const D: usize> {
     /// Active in the last sample.
     active: bool,
     /// Value held by `StuckLast` and `Dropout(Hold)`.
-    held: f64,
+    held: Real,
     /// Output and time of the last sample, once there is one.
-    last: Option<(f64, f64)>,
+    last: Option<(Real, Real)>,
     rng: Rng,
     /// Delay line: the last `filled` inputs, the newest at `head`.
-    ring: [f64; D],
+    ring: [Real; D],
     head: usize,
     filled: usize,
 }
@@ -363,7 +365,7 @@ impl<const D: usize> Slot<D> {
         }
     }
 
-    fn holds(&self, time: f64) -> bool {
+    fn holds(&self, time: Real) -> bool {
         match self.signal.activation {
             Activation::Window { start, end } => start <= time && time < end,
             Activation::Manual => self.manual,
@@ -371,7 +373,7 @@ impl<const D: usize> Slot<D> {
     }
 
     /// The signal's output for input `x` at `time`; updates its memory.
-    fn sample(&mut self, time: f64, x: f64) -> f64 {
+    fn sample(&mut self, time: Real, x: Real) -> Real {
         let active = self.holds(time);
         let rising = active && !self.active;
         if let Effect::Delay(_) = self.signal.effect {
@@ -402,18 +404,18 @@ impl<const D: usize> Slot<D> {
                     self.held
                 }
                 Effect::Dropout(Dropout::Zero) => 0.0,
-                Effect::Dropout(Dropout::Nan) => f64::NAN,
+                Effect::Dropout(Dropout::Nan) => Real::NAN,
                 Effect::Delay(n) => {
                     // `filled ≥ 1` here; the oldest sample stands in until `n` exist.
                     let back = (n as usize).min(self.filled.saturating_sub(1));
                     let at = (self.head + D - back) % D.max(1);
                     self.ring.get(at).copied().unwrap_or(x)
                 }
-                Effect::Quantize(q) => q * libm::round(x / q),
+                Effect::Quantize(q) => q * crate::real::round(x / q),
                 Effect::RateLimit(r) => match self.last {
                     Some((y0, t0)) => {
                         let step = r * (time - t0).max(0.0);
-                        // `f64::clamp`'s results without its panic path,
+                        // `Real::clamp`'s results without its panic path,
                         // whose message formats floats (~10 KB of flash).
                         let change = x - y0;
                         y0 + if change < -step {
@@ -436,7 +438,7 @@ impl<const D: usize> Slot<D> {
 
 /// Up to `N ≤ 64` overrides and faults, each with a delay line of `D`
 /// samples (a `Delay(n)` needs `n < D`; `D = 0` allows no delay). Memory:
-/// about `N · (8 D + 120)` bytes, all inline.
+/// about `N · (8 D + 120)` bytes with `Real = f64`, all inline.
 #[derive(Clone, Debug)]
 pub struct SignalBench<const N: usize, const D: usize = 64> {
     slots: [Option<Slot<D>>; N],
@@ -549,7 +551,7 @@ impl<const N: usize, const D: usize> SignalBench<N, D> {
 
     /// Apply the input signals to `input` for the step starting at `time`
     /// [s]; call once per step, before `Plant::step`.
-    pub fn apply_input(&mut self, time: f64, input: &mut Input) {
+    pub fn apply_input(&mut self, time: Real, input: &mut Input) {
         let mut u = input.to_array();
         for slot in self.slots.iter_mut().flatten() {
             if let Target::Input(i) = slot.signal.target {
@@ -564,7 +566,7 @@ impl<const N: usize, const D: usize> SignalBench<N, D> {
     /// The sensor values a controller sees for the true output channel
     /// values `truth` (in `Outputs::CHANNELS` order) of the sample at
     /// `time` [s]; call once per step, after `Plant::step`.
-    pub fn apply_outputs(&mut self, time: f64, truth: &[f64; N_CHANNELS]) -> [f64; N_CHANNELS] {
+    pub fn apply_outputs(&mut self, time: Real, truth: &[Real; N_CHANNELS]) -> [Real; N_CHANNELS] {
         let mut seen = *truth;
         for slot in self.slots.iter_mut().flatten() {
             if let Target::Output(i) = slot.signal.target {

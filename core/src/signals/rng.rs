@@ -1,8 +1,17 @@
 //! A small seeded random source that gives the same numbers on every
 //! target: SplitMix64 expands the seed into the state of xoshiro256++, and
-//! Box–Muller (with `libm`) turns its uniform numbers into standard normal
-//! ones. Integer arithmetic plus `libm` only, so a host, the C ABI, the FMU
-//! and the firmware draw bit-identical sequences from the same seed.
+//! Box–Muller turns its uniform numbers into standard normal ones. Integer
+//! arithmetic plus the elementary functions of [`crate::real`] only, so a
+//! host, the C ABI, the FMU and the firmware draw bit-identical sequences
+//! from the same seed. The state stays integer; the conversion to a
+//! [`Real`] takes as many bits as `Real` has mantissa digits (53 for `f64`),
+//! so it is exact at either precision.
+
+use crate::real::Real;
+
+/// Random bits per uniform number: `Real`'s mantissa digits, so that every
+/// value `k / 2^BITS`, `1 ≤ k ≤ 2^BITS`, is a `Real` exactly.
+const BITS: u32 = Real::MANTISSA_DIGITS;
 
 /// SplitMix64 step (Steele, Lea, Flood 2014): the recommended seeder of xoshiro.
 const fn splitmix64(x: &mut u64) -> u64 {
@@ -17,7 +26,7 @@ const fn splitmix64(x: &mut u64) -> u64 {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Rng {
     s: [u64; 4],
-    spare: Option<f64>,
+    spare: Option<Real>,
 }
 
 impl Rng {
@@ -47,23 +56,24 @@ impl Rng {
         result
     }
 
-    /// Uniform in `(0, 1]` with 53 random bits (never 0, so `ln` is finite).
-    pub fn uniform(&mut self) -> f64 {
-        ((self.next_u64() >> 11) + 1) as f64 * (1.0 / (1u64 << 53) as f64)
+    /// Uniform in `(0, 1]` with `BITS` random bits (53 for `f64`; never 0,
+    /// so `ln` is finite).
+    pub fn uniform(&mut self) -> Real {
+        ((self.next_u64() >> (u64::BITS - BITS)) + 1) as Real * (1.0 / (1u64 << BITS) as Real)
     }
 
     /// Standard normal (mean 0, standard deviation 1) by Box–Muller:
     /// `z0 = √(−2 ln u1) cos(2π u2)`, `z1 = √(−2 ln u1) sin(2π u2)`; `z1` is
     /// kept for the next call.
-    pub fn normal(&mut self) -> f64 {
+    pub fn normal(&mut self) -> Real {
         if let Some(z) = self.spare.take() {
             return z;
         }
         let (u1, u2) = (self.uniform(), self.uniform());
-        let r = libm::sqrt(-2.0 * libm::log(u1));
-        let phi = 2.0 * core::f64::consts::PI * u2;
-        self.spare = Some(r * libm::sin(phi));
-        r * libm::cos(phi)
+        let r = crate::real::sqrt(-2.0 * crate::real::ln(u1));
+        let phi = 2.0 * crate::real::consts::PI * u2;
+        self.spare = Some(r * crate::real::sin(phi));
+        r * crate::real::cos(phi)
     }
 }
 
@@ -82,6 +92,17 @@ mod tests {
         assert_eq!(r.next_u64(), 41943041);
         assert_eq!(r.next_u64(), 58720359);
         assert_eq!(r.next_u64(), 3588806011781223);
+    }
+
+    #[test]
+    fn uniform_takes_the_top_53_bits_plus_one_over_2_to_the_53() {
+        // The first output from (1, 2, 3, 4) is 41943041 = 2^25 + 2^23 + 1
+        // (above); its top 53 of 64 bits are 2^14 + 2^12 = 20480.
+        let mut r = Rng {
+            s: [1, 2, 3, 4],
+            spare: None,
+        };
+        assert_eq!(r.uniform(), 20481.0 / 9_007_199_254_740_992.0);
     }
 
     #[test]
@@ -104,8 +125,8 @@ mod tests {
             sum += z;
             sq += z * z;
         }
-        let mean = sum / n as f64;
-        let var = sq / n as f64 - mean * mean;
+        let mean = sum / n as Real;
+        let var = sq / n as Real - mean * mean;
         // Standard errors: 1/√n ≈ 0.0022 for the mean, √(2/n) ≈ 0.0032 for the variance.
         assert!(mean.abs() < 0.01, "mean {mean}");
         assert!((var - 1.0).abs() < 0.015, "variance {var}");

@@ -10,7 +10,7 @@ fn sensor() -> Target {
 }
 
 /// Run `signals` on the series `x_k` (at t = k ms) of `wheel_speed_R`.
-fn run<const N: usize>(signals: &[Signal], xs: &[f64]) -> ([f64; 4096], SignalBench<N>) {
+fn run<const N: usize>(signals: &[Signal], xs: &[Real]) -> ([Real; 4096], SignalBench<N>) {
     let mut bench: SignalBench<N> = SignalBench::new();
     for s in signals {
         bench.add(*s).unwrap();
@@ -19,15 +19,15 @@ fn run<const N: usize>(signals: &[Signal], xs: &[f64]) -> ([f64; 4096], SignalBe
     for (k, x) in xs.iter().enumerate() {
         let mut truth = [0.0; N_CHANNELS];
         truth[WHEEL_R] = *x;
-        ys[k] = bench.apply_outputs(k as f64 * 1e-3, &truth)[WHEEL_R];
+        ys[k] = bench.apply_outputs(k as Real * 1e-3, &truth)[WHEEL_R];
     }
     (ys, bench)
 }
 
-fn ramp(n: usize) -> [f64; 4096] {
+fn ramp(n: usize) -> [Real; 4096] {
     let mut xs = [0.0; 4096];
     for (k, x) in xs.iter_mut().enumerate().take(n) {
-        *x = 10.0 + k as f64 * 0.5 + libm::sin(k as f64 * 0.3);
+        *x = 10.0 + k as Real * 0.5 + crate::real::sin(k as Real * 0.3);
     }
     xs
 }
@@ -95,7 +95,7 @@ fn a_window_includes_its_start_and_excludes_its_end() {
     let xs = ramp(30);
     let (ys, _) = run::<1>(&[s], &xs[..30]);
     for k in 0..30 {
-        let t = k as f64 * 1e-3;
+        let t = k as Real * 1e-3;
         let inside = (0.010..0.020).contains(&t);
         assert_eq!(ys[k], if inside { -1.0 } else { xs[k] }, "k = {k}");
     }
@@ -199,12 +199,15 @@ fn noise_has_the_configured_standard_deviation_and_is_reproducible() {
     let (ys, mut bench) = run::<1>(&[s], &xs);
     let n = 4096.0;
     let errors = || ys.iter().zip(&xs).map(|(y, x)| y - x);
-    let mean = errors().sum::<f64>() / n;
-    let sd = libm::sqrt(errors().map(|e| (e - mean) * (e - mean)).sum::<f64>() / (n - 1.0));
+    let mean = errors().sum::<Real>() / n;
+    let sd = crate::real::sqrt(errors().map(|e| (e - mean) * (e - mean)).sum::<Real>() / (n - 1.0));
     // Standard errors at n = 4096: σ/√n ≈ 0.0047 for the mean, σ/√(2n) ≈ 0.0033 for σ.
-    assert!(mean.abs() < 4.0 * sigma / libm::sqrt(n), "mean {mean}");
     assert!(
-        (sd - sigma).abs() < 4.0 * sigma / libm::sqrt(2.0 * n),
+        mean.abs() < 4.0 * sigma / crate::real::sqrt(n),
+        "mean {mean}"
+    );
+    assert!(
+        (sd - sigma).abs() < 4.0 * sigma / crate::real::sqrt(2.0 * n),
         "sd {sd}"
     );
     // Reset gives back the same numbers, bit for bit.
@@ -212,7 +215,7 @@ fn noise_has_the_configured_standard_deviation_and_is_reproducible() {
     for k in 0..100 {
         let mut truth = [0.0; N_CHANNELS];
         truth[WHEEL_R] = xs[k];
-        let y = bench.apply_outputs(k as f64 * 1e-3, &truth)[WHEEL_R];
+        let y = bench.apply_outputs(k as Real * 1e-3, &truth)[WHEEL_R];
         assert_eq!(y.to_bits(), ys[k].to_bits());
     }
 }
@@ -237,7 +240,7 @@ fn a_rate_limit_bounds_the_slope_and_starts_from_the_true_value() {
         let expected = if k < 10 {
             0.0
         } else {
-            ((k - 9) as f64).min(10.0)
+            ((k - 9) as Real).min(10.0)
         };
         assert!((ys[k] - expected).abs() < 1e-9, "k = {k}: {}", ys[k]);
     }
@@ -283,7 +286,7 @@ fn bad_signals_are_refused_and_a_full_bench_says_so() {
     let refused = [
         Signal::new(Target::Output(0), Effect::Offset(1.0), on),
         Signal::new(Target::Input(6), Effect::Offset(1.0), on),
-        Signal::new(sensor(), Effect::Offset(f64::NAN), on),
+        Signal::new(sensor(), Effect::Offset(Real::NAN), on),
         Signal::new(sensor(), Effect::Delay(8), on),
         Signal::new(sensor(), Effect::Delay(0), on),
         Signal::new(sensor(), Effect::Quantize(0.0), on),
@@ -301,7 +304,7 @@ fn bad_signals_are_refused_and_a_full_bench_says_so() {
         Signal::new(
             sensor(),
             Effect::Gain(2.0),
-            Activation::window(f64::NAN, 1.0),
+            Activation::window(Real::NAN, 1.0),
         ),
     ];
     for s in refused {
