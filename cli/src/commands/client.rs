@@ -784,7 +784,7 @@ pub(crate) fn signal_json(slot: u32, spec: &SignalSpec, active: Option<bool>) ->
     let mut v = json!({
         "slot": slot,
         "signal": control::target_name(spec),
-        "kind": control::EFFECTS.get((spec.effect as usize).wrapping_sub(1)).copied().unwrap_or("?"),
+        "kind": control::effect_of_code(spec.effect).map_or("?", |e| e.name()),
         "value": spec.value,
         "seed": spec.seed,
         "mode": spec.mode,

@@ -13,7 +13,9 @@
 //! iceoryx2's queue for the next one).
 
 use halfcar_core::coords::NU;
-use halfcar_core::signals::{self, Activation, Dropout, Effect, Signal, SignalError, Target};
+use halfcar_core::signals::{
+    self, Activation, Dropout, Effect, Signal, SignalError, SignalId, Target,
+};
 use halfcar_core::{Outputs, N_CHANNELS};
 use halfcar_sim::testing::file::{DELAY_LINE, MAX_SIGNALS};
 use iceoryx2::prelude::ZeroCopySend;
@@ -47,19 +49,76 @@ pub const ACTIVATION_WINDOW: u32 = 1;
 pub const ACTIVATION_MANUAL: u32 = 2;
 
 /// Effects by code (`SignalSpec::effect`, from 1): the core's names in their order.
-pub const EFFECTS: [&str; 12] = Effect::NAMES;
+pub const EFFECTS: [&str; Effect::NAMES.len()] = Effect::NAMES;
 
-/// One signal on the wire. Which parameter fields an effect uses:
+/// The wire code of `effect` (`SignalSpec::effect`): its position in
+/// `Effect::NAMES`, from 1. The one rule of effect codes: [`encode`] writes
+/// it, [`effect_of_code`] reads it back.
+pub const fn code_of(effect: &Effect) -> u32 {
+    effect.index() as u32 + 1
+}
+
+/// Every effect, with zero parameters, at its position in `Effect::NAMES`:
+/// what each code names. The list below may be in any order; each effect
+/// is put at its own `index()`, and the check after it fails the build if
+/// a position is left without its effect.
+const EFFECT_OF_INDEX: [Effect; EFFECTS.len()] = {
+    let every = [
+        Effect::Replace(0.0),
+        Effect::Add(0.0),
+        Effect::Multiply(0.0),
+        Effect::StuckAt(0.0),
+        Effect::StuckLast,
+        Effect::Offset(0.0),
+        Effect::Gain(0.0),
+        Effect::Noise {
+            std_dev: 0.0,
+            seed: 0,
+        },
+        Effect::Dropout(Dropout::Hold),
+        Effect::Delay(0),
+        Effect::Quantize(0.0),
+        Effect::RateLimit(0.0),
+    ];
+    let mut by_index = [Effect::StuckLast; EFFECTS.len()];
+    let mut i = 0;
+    while i < every.len() {
+        by_index[every[i].index()] = every[i];
+        i += 1;
+    }
+    let mut k = 0;
+    while k < by_index.len() {
+        assert!(
+            by_index[k].index() == k,
+            "an effect is missing from the list"
+        );
+        k += 1;
+    }
+    by_index
+};
+
+/// The effect a wire code names, with zero parameters (`None`: no effect
+/// has this code).
+pub fn effect_of_code(code: u32) -> Option<Effect> {
+    let index = usize::try_from(code.checked_sub(1)?).ok()?;
+    EFFECT_OF_INDEX.get(index).copied()
+}
+
+/// What `SignalSpec::mode` means for a dropout: `Dropout` kinds by mode.
+const DROPOUT_OF_MODE: [Dropout; 3] = [Dropout::Hold, Dropout::Zero, Dropout::Nan];
+
+/// One signal on the wire (the effect codes are in docs/ipc.md). Which
+/// parameter fields an effect uses:
 ///
-/// | effect (code) | `value` | `seed` | `mode` |
+/// | effect | `value` | `seed` | `mode` |
 /// |---|---|---|---|
-/// | replace (1), add (2), multiply (3), stuck (4), offset (6), gain (7) | `v`, `v`, `v`, `v`, `b`, `k` (finite) | 0 | 0 |
-/// | stuck-last (5) | 0 | 0 | 0 |
-/// | noise (8) | `σ ≥ 0` | the seed | 0 |
-/// | dropout (9) | 0 | 0 | 0 hold, 1 zero, 2 NaN (sensors only) |
-/// | delay (10) | 0 | 0 | steps `n`, 1 ≤ n < 512 |
-/// | quantize (11) | step `q > 0` | 0 | 0 |
-/// | rate-limit (12) | rate `r > 0` [unit/s] | 0 | 0 |
+/// | replace, add, multiply, stuck, offset, gain | `v`, `v`, `v`, `v`, `b`, `k` (finite) | 0 | 0 |
+/// | stuck-last | 0 | 0 | 0 |
+/// | noise | `σ ≥ 0` | the seed | 0 |
+/// | dropout | 0 | 0 | 0 hold, 1 zero, 2 NaN (sensors only) |
+/// | delay | 0 | 0 | steps `n`, 1 ≤ n < 512 |
+/// | quantize | step `q > 0` | 0 | 0 |
+/// | rate-limit | rate `r > 0` [unit/s] | 0 | 0 |
 #[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
 #[type_name("halfcar::SignalSpec")]
 #[repr(C)]
@@ -173,7 +232,7 @@ pub enum Reason {
     BadReserved = 2,
     /// `target_kind`/`target_index`: no such input or sensor (time and step cannot be faulted).
     BadTarget = 3,
-    /// `effect` is not 1 to 12.
+    /// `effect` is not an effect's code (1 to `EFFECTS.len()`).
     BadEffect = 4,
     /// `value` out of its range for the effect, or not 0 where unused.
     BadValue = 5,
@@ -251,7 +310,15 @@ impl fmt::Display for Reason {
             Reason::BadTarget => {
                 "`target_kind`/`target_index`: no such input or sensor (time and step cannot be faulted)"
             }
-            Reason::BadEffect => "`effect` must be 1 to 12",
+            Reason::BadEffect => {
+                return write!(
+                    f,
+                    "{} ({}): `effect` must be 1 to {}",
+                    self.name(),
+                    self.code(),
+                    EFFECTS.len()
+                )
+            }
             Reason::BadValue => "`value` is out of range for the effect (or not 0 where unused)",
             Reason::BadSeed => "`seed` must be 0 for an effect other than noise",
             Reason::BadMode => {
@@ -281,7 +348,7 @@ impl std::error::Error for Reason {}
 
 /// The effect code of `name` (`EFFECTS`), from 1.
 pub fn effect_code(name: &str) -> Option<u32> {
-    Effect::index_of(name).map(|i| i as u32 + 1)
+    EFFECT_OF_INDEX.get(Effect::index_of(name)?).map(code_of)
 }
 
 /// A signal and its initial switch from the wire, every field checked in
@@ -293,47 +360,55 @@ pub fn decode(spec: &SignalSpec) -> Result<(Signal, bool), Reason> {
         TARGET_OUTPUT if (2..N_CHANNELS).contains(&i) => Target::Output(i),
         _ => return Err(Reason::BadTarget),
     };
-    if !(1..=EFFECTS.len() as u32).contains(&spec.effect) {
-        return Err(Reason::BadEffect);
-    }
+    let kind = effect_of_code(spec.effect).ok_or(Reason::BadEffect)?;
     let manual = match spec.activation {
         ACTIVATION_WINDOW => false,
         ACTIVATION_MANUAL => true,
         _ => return Err(Reason::BadActivation),
     };
     let v = spec.value;
-    let value_ok = match spec.effect {
-        1..=4 | 6 | 7 => v.is_finite(),
-        8 => v.is_finite() && v >= 0.0,
-        11 | 12 => v.is_finite() && v > 0.0,
-        _ => v == 0.0,
+    let value_ok = match kind {
+        Effect::Replace(_)
+        | Effect::Add(_)
+        | Effect::Multiply(_)
+        | Effect::StuckAt(_)
+        | Effect::Offset(_)
+        | Effect::Gain(_) => v.is_finite(),
+        Effect::Noise { .. } => v.is_finite() && v >= 0.0,
+        Effect::Quantize(_) | Effect::RateLimit(_) => v.is_finite() && v > 0.0,
+        Effect::StuckLast | Effect::Dropout(_) | Effect::Delay(_) => v == 0.0,
     };
     if !value_ok {
         return Err(Reason::BadValue);
     }
-    if spec.effect != 8 && spec.seed != 0 {
+    if !matches!(kind, Effect::Noise { .. }) && spec.seed != 0 {
         return Err(Reason::BadSeed);
     }
-    let effect = match (spec.effect, spec.mode) {
-        (9, 0) => Effect::Dropout(Dropout::Hold),
-        (9, 1) => Effect::Dropout(Dropout::Zero),
-        (9, 2) if matches!(target, Target::Output(_)) => Effect::Dropout(Dropout::Nan),
-        (10, n) if n > 0 && (n as usize) < DELAY_LINE => Effect::Delay(n),
-        (9 | 10, _) | (_, 1..) => return Err(Reason::BadMode),
-        (1, _) => Effect::Replace(v),
-        (2, _) => Effect::Add(v),
-        (3, _) => Effect::Multiply(v),
-        (4, _) => Effect::StuckAt(v),
-        (5, _) => Effect::StuckLast,
-        (6, _) => Effect::Offset(v),
-        (7, _) => Effect::Gain(v),
-        (8, _) => Effect::Noise {
+    let mode = spec.mode;
+    let effect = match kind {
+        Effect::Dropout(_) => match DROPOUT_OF_MODE.get(mode as usize) {
+            Some(Dropout::Nan) if matches!(target, Target::Input(_)) => None,
+            found => found.map(|d| Effect::Dropout(*d)),
+        },
+        Effect::Delay(_) => {
+            (mode > 0 && (mode as usize) < DELAY_LINE).then_some(Effect::Delay(mode))
+        }
+        _ if mode != 0 => None,
+        Effect::Replace(_) => Some(Effect::Replace(v)),
+        Effect::Add(_) => Some(Effect::Add(v)),
+        Effect::Multiply(_) => Some(Effect::Multiply(v)),
+        Effect::StuckAt(_) => Some(Effect::StuckAt(v)),
+        Effect::StuckLast => Some(Effect::StuckLast),
+        Effect::Offset(_) => Some(Effect::Offset(v)),
+        Effect::Gain(_) => Some(Effect::Gain(v)),
+        Effect::Noise { .. } => Some(Effect::Noise {
             std_dev: v,
             seed: spec.seed,
-        },
-        (11, _) => Effect::Quantize(v),
-        _ => Effect::RateLimit(v),
-    };
+        }),
+        Effect::Quantize(_) => Some(Effect::Quantize(v)),
+        Effect::RateLimit(_) => Some(Effect::RateLimit(v)),
+    }
+    .ok_or(Reason::BadMode)?;
     let on = match (manual, spec.on) {
         (false, 0) => false,
         (true, 0 | 1) => spec.on == 1,
@@ -378,15 +453,7 @@ pub fn encode(signal: &Signal, on: bool) -> SignalSpec {
         | Effect::RateLimit(v) => (v, 0, 0),
         Effect::StuckLast => (0.0, 0, 0),
         Effect::Noise { std_dev, seed } => (std_dev, seed, 0),
-        Effect::Dropout(d) => (
-            0.0,
-            0,
-            match d {
-                Dropout::Hold => 0,
-                Dropout::Zero => 1,
-                Dropout::Nan => 2,
-            },
-        ),
+        Effect::Dropout(d) => (0.0, 0, dropout_mode(d)),
         Effect::Delay(n) => (0.0, 0, n),
     };
     let (activation, on, start, end) = match signal.activation {
@@ -396,7 +463,7 @@ pub fn encode(signal: &Signal, on: bool) -> SignalSpec {
     SignalSpec {
         target_kind,
         target_index,
-        effect: signal.effect.index() as u32 + 1,
+        effect: code_of(&signal.effect),
         activation,
         value,
         seed,
@@ -407,22 +474,81 @@ pub fn encode(signal: &Signal, on: bool) -> SignalSpec {
     }
 }
 
-/// A request's fields outside `signal` that its command does not use are 0.
-pub fn check_unused(req: &ControlRequest) -> Result<(), Reason> {
-    let no_signal = req.signal == SignalSpec::default();
-    let ok = req.reserved == 0
-        && match req.command {
-            CMD_ADD => req.slot == 0 && req.on == 0,
-            CMD_REMOVE => req.on == 0 && no_signal,
-            CMD_SWITCH => no_signal,
-            CMD_CLEAR | CMD_LIST => req.slot == 0 && req.on == 0 && no_signal,
-            _ => return Err(Reason::BadCommand),
-        };
-    if ok {
-        Ok(())
-    } else {
-        Err(Reason::BadReserved)
+/// The wire mode of a dropout kind (`DROPOUT_OF_MODE`).
+fn dropout_mode(d: Dropout) -> u32 {
+    DROPOUT_OF_MODE.iter().position(|k| *k == d).unwrap_or(0) as u32
+}
+
+/// What a checked request asks of the bench.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Command {
+    /// `CMD_ADD`: the signal and its initial switch.
+    Add(Signal, bool),
+    /// `CMD_REMOVE`: the slot, which holds a signal.
+    Remove(SignalId),
+    /// `CMD_CLEAR`.
+    Clear,
+    /// `CMD_SWITCH`: the slot, which holds a signal, and on (true) or off.
+    Switch(SignalId, bool),
+    /// `CMD_LIST`.
+    List,
+}
+
+/// Check a request field by field in wire order — `command`, `slot`, `on`,
+/// `reserved`, `signal` (its own fields in wire order, [`decode`]) — the
+/// first bad field deciding (docs/ipc.md); `holds(slot)` says whether the
+/// bench has a signal in `slot`. A field the command does not use must be
+/// 0. What only the bench can judge (`bench-full`, `not-manual`) is left
+/// to the caller, after this.
+pub fn check_request(
+    req: &ControlRequest,
+    holds: impl Fn(SignalId) -> bool,
+) -> Result<Command, Reason> {
+    let unused = |zero: bool| {
+        if zero {
+            Ok(())
+        } else {
+            Err(Reason::BadReserved)
+        }
+    };
+    let slot = req.slot as SignalId;
+    let uses_slot = matches!(req.command, CMD_REMOVE | CMD_SWITCH);
+    if !matches!(
+        req.command,
+        CMD_ADD | CMD_REMOVE | CMD_CLEAR | CMD_SWITCH | CMD_LIST
+    ) {
+        return Err(Reason::BadCommand);
     }
+    if uses_slot {
+        if !holds(slot) {
+            return Err(Reason::UnknownSlot);
+        }
+    } else {
+        unused(req.slot == 0)?;
+    }
+    if req.command == CMD_SWITCH {
+        if req.on > 1 {
+            return Err(Reason::BadOn);
+        }
+    } else {
+        unused(req.on == 0)?;
+    }
+    unused(req.reserved == 0)?;
+    Ok(match req.command {
+        CMD_ADD => {
+            let (signal, on) = decode(&req.signal)?;
+            Command::Add(signal, on)
+        }
+        command => {
+            unused(req.signal == SignalSpec::default())?;
+            match command {
+                CMD_REMOVE => Command::Remove(slot),
+                CMD_SWITCH => Command::Switch(slot, req.on == 1),
+                CMD_CLEAR => Command::Clear,
+                _ => Command::List,
+            }
+        }
+    })
 }
 
 /// The name of a wire target, for messages (`wheel_speed_R`, `u.T_R`, `?`).
@@ -450,22 +576,21 @@ pub const fn command_name(command: u32) -> &'static str {
 /// A signal in words: `dropout (hold) on wheel_speed_R, 1 <= t < 2 s`,
 /// `offset 0.02 on pitch_rate, manual (on)`.
 pub fn describe(spec: &SignalSpec) -> String {
-    let effect = spec
-        .effect
-        .checked_sub(1)
-        .and_then(|i| EFFECTS.get(i as usize))
-        .copied()
-        .unwrap_or("?");
-    let params = match spec.effect {
-        5 => String::new(),
-        8 => format!(" sigma {} seed {}", spec.value, spec.seed),
-        9 => [" (hold)", " (zero)", " (nan)"]
-            .get(spec.mode as usize)
-            .unwrap_or(&" (?)")
-            .to_string(),
-        10 => format!(" {} steps", spec.mode),
+    let kind = effect_of_code(spec.effect);
+    let params = match kind {
+        Some(Effect::StuckLast) => String::new(),
+        Some(Effect::Noise { .. }) => format!(" sigma {} seed {}", spec.value, spec.seed),
+        Some(Effect::Dropout(_)) => match DROPOUT_OF_MODE.get(spec.mode as usize) {
+            Some(Dropout::Hold) => " (hold)",
+            Some(Dropout::Zero) => " (zero)",
+            Some(Dropout::Nan) => " (nan)",
+            None => " (?)",
+        }
+        .to_string(),
+        Some(Effect::Delay(_)) => format!(" {} steps", spec.mode),
         _ => format!(" {}", spec.value),
     };
+    let effect = kind.map_or("?", |k| k.name());
     let when = match spec.activation {
         ACTIVATION_WINDOW if spec.end == f64::INFINITY => format!("t >= {} s", spec.start),
         ACTIVATION_WINDOW => format!("{} <= t < {} s", spec.start, spec.end),
@@ -731,6 +856,11 @@ mod tests {
         }
     }
 
+    /// `check_request` with slots 0 to 3 holding a signal.
+    fn check(req: &ControlRequest) -> Result<Command, Reason> {
+        check_request(req, |slot| slot < 4)
+    }
+
     #[test]
     fn fields_a_command_does_not_use_must_be_zero() {
         let add = ControlRequest {
@@ -738,30 +868,206 @@ mod tests {
             signal: wheel("gain", 2.0),
             ..Default::default()
         };
-        assert_eq!(check_unused(&add), Ok(()));
-        assert_eq!(
-            check_unused(&ControlRequest { slot: 1, ..add }),
-            Err(Reason::BadReserved)
-        );
-        assert_eq!(
-            check_unused(&ControlRequest { reserved: 1, ..add }),
-            Err(Reason::BadReserved)
-        );
+        assert!(matches!(check(&add), Ok(Command::Add(_, false))));
+        for bad in [
+            ControlRequest { slot: 1, ..add },
+            ControlRequest { on: 1, ..add },
+            ControlRequest { reserved: 1, ..add },
+        ] {
+            assert_eq!(check(&bad), Err(Reason::BadReserved), "{bad:?}");
+        }
         let clear = ControlRequest {
             command: CMD_CLEAR,
             ..Default::default()
         };
-        assert_eq!(check_unused(&clear), Ok(()));
+        assert_eq!(check(&clear), Ok(Command::Clear));
         assert_eq!(
-            check_unused(&ControlRequest { on: 1, ..clear }),
+            check(&ControlRequest { on: 1, ..clear }),
             Err(Reason::BadReserved)
         );
         assert_eq!(
-            check_unused(&ControlRequest {
+            check(&ControlRequest {
+                signal: wheel("gain", 2.0),
+                ..clear
+            }),
+            Err(Reason::BadReserved)
+        );
+        let switch = ControlRequest {
+            command: CMD_SWITCH,
+            slot: 2,
+            on: 1,
+            ..Default::default()
+        };
+        assert_eq!(check(&switch), Ok(Command::Switch(2, true)));
+        assert_eq!(
+            check(&ControlRequest {
+                command: CMD_REMOVE,
+                on: 0,
+                ..switch
+            }),
+            Ok(Command::Remove(2))
+        );
+        assert_eq!(
+            check(&ControlRequest {
+                command: CMD_LIST,
+                slot: 0,
+                on: 0,
+                ..switch
+            }),
+            Ok(Command::List)
+        );
+        assert_eq!(
+            check(&ControlRequest {
                 command: 9,
                 ..clear
             }),
             Err(Reason::BadCommand)
+        );
+    }
+
+    #[test]
+    fn the_first_bad_request_field_in_wire_order_decides() {
+        let switch = ControlRequest {
+            command: CMD_SWITCH,
+            slot: 2,
+            ..Default::default()
+        };
+        let remove = ControlRequest {
+            command: CMD_REMOVE,
+            ..switch
+        };
+        let add = ControlRequest {
+            command: CMD_ADD,
+            signal: wheel("gain", 2.0),
+            ..Default::default()
+        };
+        let bad_signal = SignalSpec {
+            effect: 0,
+            ..add.signal
+        };
+        let cases = [
+            // command (8) before slot (12)
+            (
+                ControlRequest {
+                    command: 0,
+                    slot: 9,
+                    ..remove
+                },
+                Reason::BadCommand,
+            ),
+            // slot (12) before on (16): an empty slot, then a used one
+            (
+                ControlRequest {
+                    slot: 9,
+                    on: 2,
+                    ..switch
+                },
+                Reason::UnknownSlot,
+            ),
+            (
+                ControlRequest {
+                    slot: 9,
+                    on: 1,
+                    ..remove
+                },
+                Reason::UnknownSlot,
+            ),
+            (
+                ControlRequest {
+                    slot: 1,
+                    on: 1,
+                    ..add
+                },
+                Reason::BadReserved,
+            ),
+            // on (16) before reserved (20)
+            (
+                ControlRequest {
+                    on: 2,
+                    reserved: 1,
+                    ..switch
+                },
+                Reason::BadOn,
+            ),
+            // reserved (20) before signal (24)
+            (
+                ControlRequest {
+                    reserved: 1,
+                    signal: bad_signal,
+                    ..add
+                },
+                Reason::BadReserved,
+            ),
+            // the signal last of the request's fields, in its own wire order
+            (
+                ControlRequest {
+                    signal: bad_signal,
+                    ..add
+                },
+                Reason::BadEffect,
+            ),
+        ];
+        for (req, why) in cases {
+            assert_eq!(check(&req), Err(why), "{req:?}");
+        }
+    }
+
+    #[test]
+    fn the_documented_effect_codes_are_the_derived_ones() {
+        // docs/ipc.md, `SignalSpec`'s `effect` row: `1 replace, 2 add, …`.
+        let doc = include_str!("../../../docs/ipc.md");
+        let row = doc
+            .lines()
+            .find(|l| l.starts_with("| 8 | `effect` | u32 |"))
+            .expect("docs/ipc.md has the `effect` row of SignalSpec");
+        let list = row.split('|').nth(4).unwrap();
+        let list = list.split(" (").next().unwrap();
+        let documented: Vec<(u32, &str)> = list
+            .split(',')
+            .map(|entry| {
+                let (code, name) = entry.trim().split_once(' ').unwrap();
+                (code.parse().unwrap(), name)
+            })
+            .collect();
+        assert_eq!(documented.len(), EFFECTS.len(), "{row}");
+        for (code, name) in documented {
+            let effect = effect_of_code(code).unwrap_or_else(|| panic!("no effect {code}"));
+            assert_eq!(effect.name(), name, "code {code}");
+            assert_eq!(code_of(&effect), code);
+        }
+        assert_eq!(effect_of_code(0), None);
+        assert_eq!(effect_of_code(EFFECTS.len() as u32 + 1), None);
+    }
+
+    #[test]
+    fn no_effect_code_is_written_as_a_number() {
+        // Outside these tests, a `SignalSpec`'s `effect` is read only through
+        // `effect_of_code` and written only from `code_of`, so no literal
+        // code (`8 =>`, `effect == 9`) can disagree with `Effect::NAMES`
+        // (`signal` is the core's `Signal`, whose `effect` is an `Effect`).
+        let source = include_str!("control.rs");
+        let code = &source[..source.find("#[cfg(test)]").unwrap()];
+        let mut found = Vec::new();
+        for (n, line) in code.lines().enumerate() {
+            let line = line.split("//").next().unwrap();
+            for (at, _) in line.match_indices(".effect") {
+                let rest = &line[at + ".effect".len()..];
+                if rest.starts_with(|c: char| c.is_alphanumeric() || c == '_') {
+                    continue; // another name, such as `.effects`
+                }
+                let before = &line[..at];
+                let through_code = ["effect_of_code(spec", "match signal", "code_of(&signal"]
+                    .iter()
+                    .any(|form| before.ends_with(form));
+                if !through_code {
+                    found.push(format!("control.rs:{}: {}", n + 1, line.trim()));
+                }
+            }
+        }
+        assert!(
+            found.is_empty(),
+            "effect codes read or written directly:\n{}",
+            found.join("\n")
         );
     }
 }

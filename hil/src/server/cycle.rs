@@ -14,8 +14,8 @@
 
 use super::RunControl;
 use crate::ipc::control::{
-    check_unused, decode, encode, ControlRequest, ControlResponse, Reason, SignalSpec, CMD_ADD,
-    CMD_CLEAR, CMD_LIST, CMD_REMOVE, CMD_SWITCH, CONTROL_REQUESTS_PER_PERIOD, NO_SLOT,
+    check_request, encode, Command, ControlRequest, ControlResponse, Reason, SignalSpec, CMD_LIST,
+    CONTROL_REQUESTS_PER_PERIOD, NO_SLOT,
 };
 use crate::ipc::gate::{InputGate, Source};
 use crate::ipc::payload::{
@@ -565,12 +565,11 @@ impl<'q> Cycle<'q> {
     }
 
     /// The change a request asks for: the slot concerned and its signal.
+    /// Every field is checked (`check_request`) before the bench changes.
     fn change(&mut self, req: &ControlRequest) -> Result<(u32, SignalSpec), Reason> {
-        check_unused(req)?;
-        let slot = req.slot as usize;
-        match req.command {
-            CMD_ADD => {
-                let (signal, on) = decode(&req.signal)?;
+        let bench = &self.bench;
+        match check_request(req, |slot| bench.get(slot).is_some())? {
+            Command::Add(signal, on) => {
                 let id = self.bench.add(signal).map_err(|e| match e {
                     SignalError::Full => Reason::BenchFull,
                     _ => Reason::BadValue,
@@ -578,27 +577,23 @@ impl<'q> Cycle<'q> {
                 let _ = self.bench.set_active(id, on);
                 Ok((id as u32, encode(&signal, on)))
             }
-            CMD_REMOVE => {
+            Command::Remove(slot) => {
                 let signal = self.bench.remove(slot).map_err(|_| Reason::UnknownSlot)?;
                 Ok((req.slot, encode(&signal, false)))
             }
-            CMD_CLEAR => {
+            Command::Clear => {
                 self.bench.clear();
                 Ok((NO_SLOT, SignalSpec::default()))
             }
-            CMD_SWITCH => {
+            Command::Switch(slot, on) => {
                 let signal = *self.bench.get(slot).ok_or(Reason::UnknownSlot)?;
-                if req.on > 1 {
-                    return Err(Reason::BadOn);
-                }
                 if signal.activation != Activation::Manual {
                     return Err(Reason::NotManual);
                 }
-                let _ = self.bench.set_active(slot, req.on == 1);
-                Ok((req.slot, encode(&signal, req.on == 1)))
+                let _ = self.bench.set_active(slot, on);
+                Ok((req.slot, encode(&signal, on)))
             }
-            CMD_LIST => Ok((NO_SLOT, SignalSpec::default())),
-            _ => Err(Reason::BadCommand),
+            Command::List => Ok((NO_SLOT, SignalSpec::default())),
         }
     }
 
