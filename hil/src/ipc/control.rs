@@ -5,8 +5,10 @@
 //! Payloads follow the rules of `payload`: `#[repr(C)]`, only
 //! `u64`/`f64`/`u32`, explicit type names; docs/ipc.md lists every field
 //! and offset (asserted below). A signal travels as a [`SignalSpec`]:
-//! target, effect with its parameters, activation. [`decode`] checks every
-//! field and names the first bad one with a [`Reason`]; a field the
+//! target, effect (its code derived from `Effect::NAMES`: [`code_of`],
+//! [`effect_of_code`]) with its parameters, activation. [`check_request`]
+//! checks every field of a request in wire order ([`decode`] those of its
+//! signal) and names the first bad one with a [`Reason`]; a field the
 //! command or effect does not use must be 0. [`Bench`](crate::server::cycle::Bench)
 //! holds at most [`MAX_SIGNALS`] signals; the loop serves at most
 //! [`CONTROL_REQUESTS_PER_PERIOD`] requests per period (the rest wait in
@@ -221,8 +223,8 @@ impl ControlResponse {
 }
 
 /// Why a request was refused (`ControlResponse::status`): the first check
-/// that fails, in the order of docs/ipc.md (the command, the fields it
-/// does not use, the fields it uses in wire order, then the bench).
+/// that fails, in the order of docs/ipc.md (every field in wire order,
+/// then what the bench allows).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[repr(u32)]
 pub enum Reason {
