@@ -13,8 +13,8 @@
 # monitor client, each SCHED_FIFO 80 on CPU 1, cyclictest first and last:
 # each run's median against the mean of the two cyclictest medians around
 # it, and the median of those ratios); the lock-step round trip
-# (server CPU 1, client CPU 0, 1 step per request; the median of
-# LOCKSTEP_RUNS runs and their range); the firmware's
+# (server CPU 1 at SCHED_FIFO 80, client CPU 0 at 70, 1 step per
+# request; the median of LOCKSTEP_RUNS runs and their range); the firmware's
 # instructions per RK4 step on both QEMU machines (tests/embedded_qemu.rs).
 # A tool that is missing (cyclictest, qemu-system-arm) leaves its row
 # "not measured" with the reason. Needs root for SCHED_FIFO and mlock
@@ -79,7 +79,7 @@ for r in $(seq 0 $((LOCKSTEP_RUNS - 1))); do
     prefix="table-lockstep-$$-$r"
     $B run --lock-step --cpu 1 --priority 80 --service-prefix "$prefix" --json --quiet > "$OUT/lockstep-server-$r.json" &
     server=$!
-    $B client --service-prefix "$prefix" --cpu 0 --json lock-step --steps "$LOCKSTEP_STEPS" > "$OUT/lockstep-$r.json"
+    $B client --service-prefix "$prefix" --cpu 0 --priority 70 --json lock-step --steps "$LOCKSTEP_STEPS" > "$OUT/lockstep-$r.json"
     kill -TERM "$server"; wait "$server"
 done
 

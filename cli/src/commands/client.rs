@@ -33,6 +33,12 @@ pub struct Args {
     /// Pin this client to a CPU.
     #[arg(long, global = true)]
     pub cpu: Option<usize>,
+    /// Run this client's loop under SCHED_FIFO at this priority (1–99),
+    /// from when its files are open (their writer threads stay under the
+    /// normal scheduler); warns and goes on if refused. With `--cpu`, a
+    /// controller gets a CPU the model's slow threads cannot take.
+    #[arg(long, global = true)]
+    pub priority: Option<i32>,
     /// Print the summary as JSON on stdout.
     #[arg(long, global = true)]
     pub json: bool,
@@ -216,15 +222,27 @@ pub fn run(args: Args) -> Result<ExitCode> {
         }
         None => None,
     };
+    if let Some(p) = args.priority {
+        if !(1..=99).contains(&p) {
+            bail!("--priority must be between 1 and 99, not {p}");
+        }
+    }
     if let Some(cpu) = args.cpu {
         if let Err(w) = sched::pin_to_cpu(cpu) {
             eprintln!("halfcar: warning: {w}");
         }
     }
+    let rt = || {
+        if let Some(p) = args.priority {
+            if let Err(w) = sched::set_fifo(p) {
+                eprintln!("halfcar: warning: {w}");
+            }
+        }
+    };
     let summary = match &args.mode {
-        Mode::Monitor(m) => monitor(&names, m)?,
-        Mode::Drive(d) => drive(&names, d)?,
-        Mode::LockStep(l) => lock_step(&names, l)?,
+        Mode::Monitor(m) => monitor(&names, m, rt)?,
+        Mode::Drive(d) => drive(&names, d, rt)?,
+        Mode::LockStep(l) => lock_step(&names, l, rt)?,
         Mode::Fault(f) => return fault(&names, f, args.json),
     };
     if args.json {
@@ -271,7 +289,8 @@ fn deadline(duration: Option<f64>) -> Result<Option<u64>> {
     }
 }
 
-fn monitor(names: &Names, a: &MonitorArgs) -> Result<serde_json::Value> {
+/// `realtime` is called once the files are open, before the loop.
+fn monitor(names: &Names, a: &MonitorArgs, realtime: impl FnOnce()) -> Result<serde_json::Value> {
     let end = deadline(a.duration)?;
     if !(a.lost_after_ms.is_finite() && a.lost_after_ms > 0.0) {
         bail!("--lost-after-ms must be > 0, not {}", a.lost_after_ms);
@@ -296,6 +315,7 @@ fn monitor(names: &Names, a: &MonitorArgs) -> Result<serde_json::Value> {
         Some(p) => Some(CsvRows::create(p)?),
         None => None,
     };
+    realtime();
     let mut latency = Latency::new();
     let (mut received, mut gaps, mut missed) = (0u64, 0u64, 0u64);
     let (mut lost_events, mut back_events) = (0u64, 0u64);
@@ -436,7 +456,8 @@ pub fn parse_profile(text: &str) -> Result<Vec<(f64, [f64; 2])>> {
     Ok(points)
 }
 
-fn drive(names: &Names, a: &DriveArgs) -> Result<serde_json::Value> {
+/// `realtime` is called before the loop.
+fn drive(names: &Names, a: &DriveArgs, realtime: impl FnOnce()) -> Result<serde_json::Value> {
     let profile = parse_profile(&a.profile)?;
     if !(a.rate.is_finite() && a.rate > 0.0 && a.rate <= 100_000.0) {
         bail!("--rate must be between 0 and 100000 Hz, not {}", a.rate);
@@ -448,6 +469,7 @@ fn drive(names: &Names, a: &DriveArgs) -> Result<serde_json::Value> {
         .create()
         .map_err(|e| anyhow!("cannot publish on {}: {e:?}", names.input))?;
     let period = (1e9 / a.rate) as u64;
+    realtime();
     let start = now_ns();
     let mut next = start;
     let mut seq = 0u64;
@@ -473,7 +495,12 @@ fn drive(names: &Names, a: &DriveArgs) -> Result<serde_json::Value> {
     Ok(json!({ "mode": "drive", "sent": seq }))
 }
 
-fn lock_step(names: &Names, a: &LockStepArgs) -> Result<serde_json::Value> {
+/// `realtime` is called once the files are open, before the steps.
+fn lock_step(
+    names: &Names,
+    a: &LockStepArgs,
+    realtime: impl FnOnce(),
+) -> Result<serde_json::Value> {
     if a.batch == 0 || a.batch > MAX_STEPS_PER_REQUEST {
         bail!(
             "--batch must be between 1 and {MAX_STEPS_PER_REQUEST} steps per request, not {}",
@@ -543,6 +570,7 @@ fn lock_step(names: &Names, a: &LockStepArgs) -> Result<serde_json::Value> {
     if let (Some(c), Some(s)) = (csv.as_mut(), first) {
         c.push(&s.row())?;
     }
+    realtime();
     let mut rtt = Latency::new();
     let mut taken = 0u64;
     let mut seq = 0u64;
