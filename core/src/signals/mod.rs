@@ -442,7 +442,10 @@ impl<const D: usize> Slot<D> {
 #[derive(Clone, Debug)]
 pub struct SignalBench<const N: usize, const D: usize = 64> {
     slots: [Option<Slot<D>>; N],
-    len: usize,
+    /// Bit `i` set: slot `i` holds a signal. The per-sample calls visit
+    /// only these: testing all 64 slots of a 512-sample bench, each in a
+    /// page of its own, cost ~115 ns per step even with none occupied.
+    occupied: u64,
 }
 
 impl<const N: usize, const D: usize> Default for SignalBench<N, D> {
@@ -460,18 +463,32 @@ impl<const N: usize, const D: usize> SignalBench<N, D> {
         let () = Self::FITS_THE_ACTIVE_SET;
         SignalBench {
             slots: [const { None }; N],
-            len: 0,
+            occupied: 0,
         }
     }
 
     /// Number of signals (occupied slots).
     pub const fn len(&self) -> usize {
-        self.len
+        self.occupied.count_ones() as usize
     }
 
     /// No signals.
     pub const fn is_empty(&self) -> bool {
-        self.len == 0
+        self.occupied == 0
+    }
+
+    /// Call `f` on every occupied slot, in ascending order (the order of
+    /// their ids), without touching the free ones.
+    #[inline]
+    fn for_each_slot(&mut self, mut f: impl FnMut(&mut Slot<D>)) {
+        let mut bits = self.occupied;
+        while bits != 0 {
+            let i = bits.trailing_zeros() as usize;
+            bits &= bits - 1;
+            if let Some(Some(slot)) = self.slots.get_mut(i) {
+                f(slot);
+            }
+        }
     }
 
     /// Add a signal after checking it, in the lowest free slot; returns its
@@ -485,7 +502,7 @@ impl<const N: usize, const D: usize> SignalBench<N, D> {
             .find(|(_, s)| s.is_none())
             .ok_or(SignalError::Full)?;
         *slot = Some(Slot::new(signal));
-        self.len += 1;
+        self.occupied |= 1 << id;
         Ok(id)
     }
 
@@ -496,7 +513,7 @@ impl<const N: usize, const D: usize> SignalBench<N, D> {
             .get_mut(id)
             .and_then(Option::take)
             .ok_or(SignalError::UnknownId)?;
-        self.len -= 1;
+        self.occupied &= !(1 << id);
         Ok(slot.signal)
     }
 
@@ -505,7 +522,7 @@ impl<const N: usize, const D: usize> SignalBench<N, D> {
         for slot in &mut self.slots {
             *slot = None;
         }
-        self.len = 0;
+        self.occupied = 0;
     }
 
     /// A `Manual` signal's switch (`Some(on)`), for any signal `id` in the bench.
@@ -533,33 +550,35 @@ impl<const N: usize, const D: usize> SignalBench<N, D> {
     /// Forget every signal's memory (held values, delay lines, generators
     /// back to their seeds, manual flags off), as at the start of a run.
     pub fn reset(&mut self) {
-        for slot in self.slots.iter_mut().flatten() {
-            *slot = Slot::new(slot.signal);
-        }
+        self.for_each_slot(|slot| *slot = Slot::new(slot.signal));
     }
 
     /// The signals active in their last sample.
     pub fn active(&self) -> ActiveSet {
-        let mut bits = 0u64;
-        for (i, slot) in self.slots.iter().enumerate() {
-            if slot.as_ref().is_some_and(|s| s.active) {
-                bits |= 1 << i;
+        let (mut active, mut bits) = (0u64, self.occupied);
+        while bits != 0 {
+            let i = bits.trailing_zeros() as usize;
+            bits &= bits - 1;
+            if let Some(Some(slot)) = self.slots.get(i) {
+                if slot.active {
+                    active |= 1 << i;
+                }
             }
         }
-        ActiveSet(bits)
+        ActiveSet(active)
     }
 
     /// Apply the input signals to `input` for the step starting at `time`
     /// [s]; call once per step, before `Plant::step`.
     pub fn apply_input(&mut self, time: Real, input: &mut Input) {
         let mut u = input.to_array();
-        for slot in self.slots.iter_mut().flatten() {
+        self.for_each_slot(|slot| {
             if let Target::Input(i) = slot.signal.target {
                 if let Some(x) = u.get_mut(i) {
                     *x = slot.sample(time, *x);
                 }
             }
-        }
+        });
         *input = Input::from_array(u);
     }
 
@@ -568,13 +587,13 @@ impl<const N: usize, const D: usize> SignalBench<N, D> {
     /// `time` [s]; call once per step, after `Plant::step`.
     pub fn apply_outputs(&mut self, time: Real, truth: &[Real; N_CHANNELS]) -> [Real; N_CHANNELS] {
         let mut seen = *truth;
-        for slot in self.slots.iter_mut().flatten() {
+        self.for_each_slot(|slot| {
             if let Target::Output(i) = slot.signal.target {
                 if let Some(x) = seen.get_mut(i) {
                     *x = slot.sample(time, *x);
                 }
             }
-        }
+        });
         seen
     }
 }

@@ -354,3 +354,31 @@ fn a_removed_signal_frees_its_slot_and_the_others_keep_theirs() {
     assert_eq!(bench.is_switched_on(0), Some(false));
     assert_eq!(bench.is_switched_on(1), None);
 }
+
+#[test]
+fn all_64_slots_act_and_leave_in_any_order() {
+    let mut bench: SignalBench<64, 0> = SignalBench::new();
+    let on = Activation::from(0.0);
+    // Slot i adds i + 1 to the rear drive torque.
+    for i in 0..64 {
+        let add = Signal::new(Target::Input(1), Effect::Add((i + 1) as Real), on);
+        assert_eq!(bench.add(add), Ok(i));
+    }
+    assert_eq!(
+        bench.add(Signal::new(sensor(), Effect::Add(1.0), on)),
+        Err(SignalError::Full)
+    );
+    for i in (0..64).step_by(2).rev() {
+        bench.remove(i).unwrap();
+    }
+    assert_eq!(bench.len(), 32);
+    let mut input = Input::default();
+    bench.apply_input(0.0, &mut input);
+    // The odd slots are left: 2 + 4 + … + 64.
+    assert_eq!(input.torque[1], 1056.0);
+    assert_eq!(bench.active(), ActiveSet(0xAAAA_AAAA_AAAA_AAAA));
+    bench.remove(63).unwrap();
+    let mut input = Input::default();
+    bench.apply_input(0.001, &mut input);
+    assert_eq!(input.torque[1], 1056.0 - 64.0);
+}
