@@ -345,7 +345,7 @@ fn instructions_per_rk4_step_are_counted_on_both_machines() {
 
 /// The documented instructions per RK4 step on `cpu`: the first number of
 /// its row in docs/embedded.md's instruction table, and the README's
-/// `231 004 instructions (M4F), 15 359 (M7)`.
+/// `N instructions (M4F), M (M7)`.
 fn documented_instructions(cpu: Cpu) -> [(&'static str, u64); 2] {
     let read = |file: &str| std::fs::read_to_string(root().join(file)).expect("read the docs");
     let number = |cell: &str| -> u64 {
@@ -385,14 +385,8 @@ fn documented_instruction_counts_match_the_measurement() {
     for cpu in [Cpu::CortexM4, Cpu::CortexM7] {
         let measured = instructions_per_step(firmware(cpu));
         for (file, documented) in documented_instructions(cpu) {
-            let drift = (documented as f64 - measured as f64).abs() / measured as f64;
-            assert!(
-                drift <= 0.02,
-                "{file}, {}: documented {documented} instructions per RK4 step, measured \
-                 {measured} ({:.1}% off): update it",
-                row_name(cpu),
-                drift * 100.0
-            );
+            let what = ["instructions per RK4 step"];
+            assert_within_2_percent(file, cpu, &what, &[documented], &[measured], "");
         }
     }
 }
@@ -431,12 +425,14 @@ fn row_name(cpu: Cpu) -> &'static str {
     }
 }
 
+/// Each `documented` figure within 2% of `measured`, `unit` after it.
 fn assert_within_2_percent(
     file: &str,
     cpu: Cpu,
     what: &[&str],
     documented: &[u64],
     measured: &[u64],
+    unit: &str,
 ) {
     assert_eq!(
         documented.len(),
@@ -448,7 +444,7 @@ fn assert_within_2_percent(
         let drift = (*d as f64 - *m as f64).abs() / *m as f64;
         assert!(
             drift <= 0.02,
-            "{file}, {} {name}: documented {d} B, measured {m} B ({:.1}% off): update the table",
+            "{file}, {} {name}: documented {d}{unit}, measured {m}{unit} ({:.1}% off): update it",
             row_name(cpu),
             drift * 100.0
         );
@@ -465,7 +461,7 @@ fn embedded_doc_flash_and_stack_table_matches_the_measurement() {
         let m = measured_bytes(cpu);
         let doc = documented_bytes("docs/embedded.md", row_name(cpu));
         let what = [".text", ".rodata", "stack (equilibrium)", "stack (run)"];
-        assert_within_2_percent("docs/embedded.md", cpu, &what, &doc, &m);
+        assert_within_2_percent("docs/embedded.md", cpu, &what, &doc, &m, " B");
     }
 }
 
@@ -479,7 +475,7 @@ fn readme_flash_and_stack_table_matches_the_measurement() {
         let m = measured_bytes(cpu);
         let doc = documented_bytes("README.md", row_name(cpu));
         let what = [".text", ".rodata", "stack (run)"];
-        assert_within_2_percent("README.md", cpu, &what, &doc, &[m[0], m[1], m[3]]);
+        assert_within_2_percent("README.md", cpu, &what, &doc, &[m[0], m[1], m[3]], " B");
     }
 }
 

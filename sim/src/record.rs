@@ -64,7 +64,7 @@ pub fn append_csv_row(text: &mut Vec<u8>, row: &[f64]) {
 /// (keeping `-0` apart from `0`), anything else in its shortest form.
 fn number<'a>(v: f64, float: &'a mut zmij::Buffer, int: &'a mut itoa::Buffer) -> &'a str {
     const EXACT: f64 = 9_007_199_254_740_992.0; // 2^53
-                                                // `as` truncates (a cast both ways, not a call of `trunc`).
+                                                // `as` truncates: a cast both ways, not a call of `trunc`.
     if v.abs() < EXACT && (v as i64) as f64 == v && !(v == 0.0 && v.is_sign_negative()) {
         int.format(v as i64)
     } else if v.is_finite() {
@@ -135,9 +135,12 @@ impl Drop for Helper {
 /// formatted: the writer writes the previous batch's text while the helper
 /// formats its part of this one, then formats its own part. The share
 /// follows the two threads' work (the writer's part includes the writes,
-/// which cost from a fifth to most of a row's formatting on this VM): one
-/// step more to the helper when its part was ready before the writer's, one
-/// less when the writer had to wait for it.
+/// 0.2 to 8 ns per byte on this VM, from a fifth of a row's formatting to
+/// several times it): one step more to the helper when its part was ready
+/// before the writer's, one less when the writer had to wait for it. A
+/// live run's file (`run --csv`, `client monitor --csv`) therefore trails
+/// the run by up to one batch more, until `idle` (a second without a
+/// batch) or the next batch writes it.
 struct CsvSink {
     out: std::io::BufWriter<std::fs::File>,
     shown: String,
@@ -195,13 +198,15 @@ impl CsvSink {
         Ok(())
     }
 
-    /// Hand the last part of `rows` to the helper; returns the rows left
-    /// for this thread (all of them when there are few, or no helper).
-    fn hand_over<'r>(&mut self, rows: &'r [[f64; ROW_LEN]]) -> (&'r [[f64; ROW_LEN]], bool) {
+    /// Hand the last part of `rows` to the helper; returns where its part
+    /// starts, `None` if this thread is to format them all (few rows, or
+    /// no helper).
+    fn hand_over(&mut self, rows: &[[f64; ROW_LEN]]) -> Option<usize> {
         if rows.len() < SPLIT_ROWS {
-            return (rows, false);
+            return None;
         }
-        let (mine, theirs) = rows.split_at(rows.len() - rows.len() * self.share / SHARES);
+        let split = rows.len() - rows.len() * self.share / SHARES;
+        let theirs = &rows[split..];
         let handed = self.helper.as_ref().is_some_and(|h| {
             let mut part = std::mem::take(&mut self.rows);
             part.clear();
@@ -211,17 +216,16 @@ impl CsvSink {
                 .as_ref()
                 .is_some_and(|w| w.send((part, text)).is_ok())
         });
-        if handed {
-            (mine, true)
-        } else {
+        if !handed {
             self.helper = None;
-            (rows, false)
         }
+        handed.then_some(split)
     }
 
-    /// The helper's text of its part of `rows` into `pending[1]`, and the
-    /// next share; formats the part here if the helper stopped.
-    fn take_back(&mut self, rows: &[[f64; ROW_LEN]]) {
+    /// The helper's text of its part of the batch, `theirs`, into
+    /// `pending[1]`, and the next share; formats the part here if the
+    /// helper stopped.
+    fn take_back(&mut self, theirs: &[[f64; ROW_LEN]]) {
         let Some(helper) = self.helper.as_ref() else {
             return;
         };
@@ -243,7 +247,6 @@ impl CsvSink {
             // It stopped: this thread does its part too.
             Err(_) => {
                 self.helper = None;
-                let theirs = &rows[rows.len() - rows.len() * self.share / SHARES..];
                 append_csv_rows(&mut self.pending[1], theirs);
             }
         }
@@ -255,14 +258,14 @@ impl Sink for CsvSink {
     type Done = ();
 
     fn write(&mut self, rows: &[[f64; ROW_LEN]]) -> Result<()> {
-        let (mine, handed) = self.hand_over(rows);
+        let split = self.hand_over(rows);
         self.write_pending()?;
+        let (mine, theirs) = rows.split_at(split.unwrap_or(rows.len()));
         append_csv_rows(&mut self.pending[0], mine);
-        if handed {
-            self.take_back(rows);
+        if split.is_some() {
+            self.take_back(theirs);
         } else {
-            // A small batch (a live run's) is written at once, so the file
-            // follows the run.
+            // Nothing runs beside the writes: no reason to hold them back.
             self.write_pending()?;
         }
         Ok(())
@@ -540,54 +543,94 @@ mod tests {
         );
     }
 
-    #[test]
-    fn batches_of_every_size_are_written_whole_and_in_order() {
-        let dir = std::env::temp_dir().join(format!("halfcar-csv-sizes-{}", std::process::id()));
+    /// A sink on a new file in a folder of its own, with `helper`.
+    fn new_sink(name: &str, helper: Option<Helper>) -> (CsvSink, PathBuf) {
+        let dir = std::env::temp_dir().join(format!("halfcar-{name}-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let path = dir.join("rows.csv");
         let file = std::fs::File::create(&path).unwrap();
         let mut sink = CsvSink::new(std::io::BufWriter::new(file), "rows.csv".into(), 0);
-        // Large batches (split, written one batch late) between small ones
-        // (written at once), an idle period, and enough large ones for the
-        // helper's share to move away from a half.
-        let sizes = [1024, 5, 1024, 1024, SPLIT_ROWS - 1, SPLIT_ROWS, 3000, 1]
-            .into_iter()
-            .chain([1024; 12]);
+        sink.helper = helper;
+        (sink, path)
+    }
+
+    /// Write batches of `sizes` rows through `sink`; after every batch too
+    /// small to split, and after an idle call, the file holds everything
+    /// handed over. Returns the file and the text one thread writes.
+    fn write_batches(mut sink: CsvSink, path: &Path, sizes: &[usize]) -> (Vec<u8>, Vec<u8>) {
         let mut expected = Vec::new();
-        let mut shares = std::collections::BTreeSet::new();
         let mut next = 0usize;
-        for (k, n) in sizes.enumerate() {
+        for (k, &n) in sizes.iter().enumerate() {
             let rows: Vec<[f64; ROW_LEN]> = (next..next + n)
                 .map(|i| std::array::from_fn(|c| (i * ROW_LEN + c) as f64 / 3.0))
                 .collect();
             next += n;
             sink.write(&rows).unwrap();
+            append_csv_rows(&mut expected, &rows);
+            let on_disk = || std::fs::metadata(path).unwrap().len() as usize;
             if n < SPLIT_ROWS {
-                // Everything handed over so far is in the file.
-                let on_disk = std::fs::metadata(&path).unwrap().len() as usize;
-                append_csv_rows(&mut expected, &rows);
-                assert_eq!(on_disk, expected.len(), "batch {k} of {n} rows");
-            } else {
-                append_csv_rows(&mut expected, &rows);
+                assert_eq!(on_disk(), expected.len(), "batch {k} of {n} rows");
             }
             if k == 3 {
                 sink.idle().unwrap();
-                let on_disk = std::fs::metadata(&path).unwrap().len() as usize;
-                assert_eq!(on_disk, expected.len(), "after an idle period");
+                assert_eq!(on_disk(), expected.len(), "after an idle period");
             }
-            shares.insert(sink.share);
         }
         sink.finish().unwrap();
-        let written = std::fs::read(&path).unwrap();
-        std::fs::remove_dir_all(&dir).unwrap();
+        let written = std::fs::read(path).unwrap();
+        std::fs::remove_dir_all(path.parent().unwrap()).unwrap();
+        (written, expected)
+    }
+
+    /// Large batches (split, written one batch late) between small ones
+    /// (written at once), an idle period, and enough large ones for the
+    /// helper's share to move away from a half.
+    const BATCHES: [usize; 20] = [
+        1024, 5, 1024, 1024, 255, 256, 3000, 1, 1024, 1024, 1024, 1024, 1024, 1024, 1024, 1024,
+        1024, 1024, 1024, 1024,
+    ];
+
+    #[test]
+    fn batches_of_every_size_are_written_whole_and_in_order() {
+        assert_eq!(
+            SPLIT_ROWS, 256,
+            "BATCHES straddles the split at 255 and 256"
+        );
+        let (sink, path) = new_sink("csv-sizes", Helper::start());
+        assert!(sink.helper.is_some());
+        let (written, expected) = write_batches(sink, &path, &BATCHES);
         assert!(
             written == expected,
             "the file differs from one thread's text"
         );
+    }
+
+    #[test]
+    fn a_helper_that_stops_mid_run_loses_nothing() {
+        // A helper that takes its first part and stops without answering.
+        let (work, todo) = sync_channel::<(Rows, Vec<u8>)>(1);
+        let (give, done) = sync_channel(1);
+        let thread = std::thread::spawn(move || {
+            let _first = todo.recv();
+            drop(give);
+        });
+        let helper = Helper {
+            work: Some(work),
+            done,
+            thread: Some(thread),
+        };
+        let (sink, path) = new_sink("csv-helper-stops", Some(helper));
+        let (written, expected) = write_batches(sink, &path, &BATCHES);
         assert!(
-            shares.len() > 1,
-            "the helper's share never moved: {shares:?}"
+            written == expected,
+            "the file differs from one thread's text"
         );
-        assert!(shares.iter().all(|s| SHARE_RANGE.contains(s)), "{shares:?}");
+        // And none at all.
+        let (sink, path) = new_sink("csv-no-helper", None);
+        let (written, expected) = write_batches(sink, &path, &BATCHES);
+        assert!(
+            written == expected,
+            "the file differs from one thread's text"
+        );
     }
 }

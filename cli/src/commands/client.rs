@@ -30,14 +30,18 @@ pub struct Args {
     /// Prefix of the iceoryx2 service names (as given to `halfcar run`).
     #[arg(long, global = true, default_value = services::DEFAULT_PREFIX)]
     pub service_prefix: String,
-    /// Pin this client to a CPU.
+    /// Pin this client's loop (monitor, drive, lock-step) to a CPU, from
+    /// when its files are open (their writer threads stay unpinned).
     #[arg(long, global = true)]
     pub cpu: Option<usize>,
-    /// Run this client's loop under SCHED_FIFO at this priority (1–99),
-    /// from when its files are open (their writer threads stay under the
-    /// normal scheduler); warns and goes on if refused. With `--cpu`, a
-    /// controller gets a CPU the model's slow threads cannot take.
-    #[arg(long, global = true)]
+    /// Run this client's loop (monitor, drive, lock-step) under SCHED_FIFO
+    /// at this priority (1–99), from when its files are open (their writer
+    /// threads stay under the normal scheduler); warns and goes on if
+    /// refused. With `--cpu`, nothing else runs on that CPU while the loop
+    /// spins: on a 2-CPU machine with the model's loop on the other, the
+    /// model's slow thread then gets only the kernel's real-time throttling
+    /// share (docs/ipc.md).
+    #[arg(long, global = true, value_parser = clap::value_parser!(i32).range(1..=99))]
     pub priority: Option<i32>,
     /// Print the summary as JSON on stdout.
     #[arg(long, global = true)]
@@ -222,17 +226,14 @@ pub fn run(args: Args) -> Result<ExitCode> {
         }
         None => None,
     };
-    if let Some(p) = args.priority {
-        if !(1..=99).contains(&p) {
-            bail!("--priority must be between 1 and 99, not {p}");
-        }
-    }
-    if let Some(cpu) = args.cpu {
-        if let Err(w) = sched::pin_to_cpu(cpu) {
-            eprintln!("halfcar: warning: {w}");
-        }
-    }
+    // The CPU and the priority are taken once the files are open, so that
+    // their writer threads get neither.
     let rt = || {
+        if let Some(cpu) = args.cpu {
+            if let Err(w) = sched::pin_to_cpu(cpu) {
+                eprintln!("halfcar: warning: {w}");
+            }
+        }
         if let Some(p) = args.priority {
             if let Err(w) = sched::set_fifo(p) {
                 eprintln!("halfcar: warning: {w}");

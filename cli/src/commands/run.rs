@@ -49,7 +49,7 @@ pub struct Args {
     #[arg(long)]
     pub cpu: Option<usize>,
     /// SCHED_FIFO priority of the loop thread (1–99); warns and goes on if refused.
-    #[arg(long)]
+    #[arg(long, value_parser = clap::value_parser!(i32).range(1..=99))]
     pub priority: Option<i32>,
     /// Sleep until this long before each deadline, then spin [µs].
     #[arg(long, default_value_t = 0.0)]
@@ -162,11 +162,6 @@ impl Args {
             / period_ns)
             .max(1);
         let input_timeout_ns = (positive(self.input_timeout, "--input-timeout")? * 1e6) as u64;
-        if let Some(p) = self.priority {
-            if !(1..=99).contains(&p) {
-                bail!("--priority must be between 1 and 99, not {p}");
-            }
-        }
         Ok(server::Settings {
             names: Names::new(&self.service_prefix)?,
             period_ns,

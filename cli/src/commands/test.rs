@@ -74,7 +74,7 @@ pub struct Args {
     pub max_overruns: u64,
     /// --real-time: SCHED_FIFO priority of the loop thread (1–99); warns and
     /// goes on if refused.
-    #[arg(long, requires = "real_time")]
+    #[arg(long, requires = "real_time", value_parser = clap::value_parser!(i32).range(1..=99))]
     pub priority: Option<i32>,
     /// --real-time: pin the loop thread to this CPU.
     #[arg(long, requires = "real_time")]
@@ -93,11 +93,6 @@ fn timeout(v: f64, option: &str) -> Result<std::time::Duration> {
 pub fn run(args: Args) -> Result<ExitCode> {
     if args.controller.is_some() && !args.lock_step && !args.real_time {
         bail!("--controller needs --lock-step or --real-time");
-    }
-    if let Some(p) = args.priority {
-        if !(1..=99).contains(&p) {
-            bail!("--priority must be between 1 and 99, not {p}");
-        }
     }
     let mode = if args.real_time {
         Mode::RealTime(RealTime {

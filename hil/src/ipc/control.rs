@@ -982,11 +982,28 @@ mod tests {
                 },
                 Reason::BadReserved,
             ),
-            // on (16) before reserved (20)
+            // slot (12) before reserved (20)
+            (
+                ControlRequest {
+                    slot: 9,
+                    reserved: 1,
+                    ..remove
+                },
+                Reason::UnknownSlot,
+            ),
+            // on (16) before reserved (20) and the signal (24)
             (
                 ControlRequest {
                     on: 2,
                     reserved: 1,
+                    ..switch
+                },
+                Reason::BadOn,
+            ),
+            (
+                ControlRequest {
+                    on: 2,
+                    signal: add.signal,
                     ..switch
                 },
                 Reason::BadOn,
@@ -1070,6 +1087,40 @@ mod tests {
             found.is_empty(),
             "effect codes read or written directly:\n{}",
             found.join("\n")
+        );
+    }
+
+    /// The Python client's copy of the names and codes
+    /// (examples/python/halfcar_payloads.py: Python cannot read them from
+    /// here) is the one written here.
+    #[test]
+    fn the_python_client_has_the_same_names_and_codes() {
+        let py = include_str!("../../../examples/python/halfcar_payloads.py");
+        let list = |name: &str| -> Vec<&str> {
+            let start = py
+                .find(&format!("\n{name} = ["))
+                .unwrap_or_else(|| panic!("halfcar_payloads.py: no list {name}"));
+            let body = &py[start..];
+            let body = &body[body.find('[').unwrap() + 1..body.find(']').unwrap()];
+            body.split('"').skip(1).step_by(2).collect()
+        };
+        assert_eq!(list("EFFECTS"), EFFECTS, "EFFECTS");
+        let reasons: Vec<&str> = std::iter::once("accepted")
+            .chain(Reason::ALL.iter().map(|r| r.name()))
+            .collect();
+        assert_eq!(list("REASONS"), reasons, "REASONS (by code from 0)");
+        let channels: Vec<&str> = Outputs::CHANNELS.iter().map(|c| c.name).collect();
+        assert_eq!(list("CHANNELS"), channels, "CHANNELS");
+        assert!(
+            py.contains(&format!(
+                "CMD_ADD, CMD_REMOVE, CMD_CLEAR, CMD_SWITCH, CMD_LIST = {CMD_ADD}, {CMD_REMOVE}, \
+                 {CMD_CLEAR}, {CMD_SWITCH}, {CMD_LIST}\n"
+            )),
+            "the CMD_ codes"
+        );
+        assert!(
+            py.contains(&format!("\nMAX_SIGNALS = {MAX_SIGNALS}\n")),
+            "MAX_SIGNALS"
         );
     }
 }

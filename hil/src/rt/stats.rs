@@ -43,7 +43,7 @@ impl Latency {
         let _ = self.hist.add(&other.hist);
     }
 
-    /// Mean, p50, p99, p99.9 and max [µs].
+    /// Mean, p50, p99, p99.9 and max [µs] (`Display` shows the mean last).
     pub fn summary(&self) -> Summary {
         if self.hist.is_empty() {
             return Summary::default();

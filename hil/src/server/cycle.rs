@@ -163,9 +163,9 @@ struct Answered {
     accepted: bool,
     /// Steps taken.
     taken: u64,
-    /// From the request's receipt to the answer written [ns].
+    /// The steps and their samples, accepted requests only [ns].
     compute_ns: u64,
-    /// When the answer was written [ns, `now_ns`].
+    /// After the last step's sample, the answer's stamp [ns, `now_ns`].
     done_ns: u64,
 }
 
@@ -316,29 +316,30 @@ impl<'q> Cycle<'q> {
         let _ = self.ports.wakeup.notify();
     }
 
-    /// Lock-step: answer every pending step request (the client's input for
-    /// the requested number of steps, then the resulting state). Returns the
-    /// number of requests served. Every request gets an answer: a refused
-    /// one (`FLAG_REQUEST_REJECTED` or `FLAG_INPUT_REJECTED`) takes no step,
-    /// and a stop signal ends a request between two steps (`FLAG_STOPPING`).
-    /// The response goes out first: the client's next request waits for it,
-    /// not for the statistics, the status line or the state subscribers,
-    /// which get the same sample right after.
+    /// Lock-step: answer the next pending step request, if any (the
+    /// client's input for the requested number of steps, then the resulting
+    /// state); returns how many were answered, 0 or 1 (one per call, so the
+    /// caller checks for a stop between any two). Every request gets an
+    /// answer: a refused one (`FLAG_REQUEST_REJECTED` or
+    /// `FLAG_INPUT_REJECTED`) takes no step, and a stop signal ends a
+    /// request between two steps (`FLAG_STOPPING`). The response goes out
+    /// first: the client's next request waits for it, not for the
+    /// statistics, the status line or the state subscribers, which get the
+    /// same sample right after.
     pub fn serve(&mut self, server: &StepServer) -> usize {
-        let mut served = 0;
-        while let Ok(Some(request)) = server.receive() {
-            let req = *request.payload();
-            served += 1;
-            let answered = self.step_request(&req);
-            let _ = request.send_copy(self.sample);
-            drop(request);
-            self.account(&answered);
-            if answered.taken > 0 {
-                self.send_state(self.log_every_step);
-            }
-            let _ = self.ports.wakeup.notify();
+        let Ok(Some(request)) = server.receive() else {
+            return 0;
+        };
+        let req = *request.payload();
+        let answered = self.step_request(&req);
+        let _ = request.send_copy(self.sample);
+        drop(request);
+        self.account(&answered);
+        if answered.taken > 0 {
+            self.send_state(self.log_every_step);
         }
-        served
+        let _ = self.ports.wakeup.notify();
+        1
     }
 
     /// Act on one lock-step request and leave the answer in `self.sample`,
@@ -357,7 +358,7 @@ impl<'q> Cycle<'q> {
         self.stats.requests += 1;
         let mut taken: u64 = 0;
         let mut flags = FLAG_LOCK_STEP;
-        let t0 = now_ns();
+        let mut t0 = 0;
         if req.steps > MAX_STEPS_PER_REQUEST || req.reserved != 0 {
             self.stats.requests_rejected += 1;
             flags |= FLAG_REQUEST_REJECTED;
@@ -368,6 +369,7 @@ impl<'q> Cycle<'q> {
             self.gate.accepted += 1;
             flags |= FLAG_CLIENT_INPUT;
             let requested = req.input.to_input();
+            t0 = now_ns();
             for _ in 0..req.steps {
                 if self.stopping() {
                     flags |= FLAG_STOPPING;
@@ -398,10 +400,11 @@ impl<'q> Cycle<'q> {
         if taken > 0 {
             self.stamp_at(done_ns);
         }
+        let accepted = flags & FLAG_CLIENT_INPUT != 0;
         Answered {
-            accepted: flags & FLAG_CLIENT_INPUT != 0,
+            accepted,
             taken,
-            compute_ns: done_ns - t0,
+            compute_ns: if accepted { done_ns - t0 } else { 0 },
             done_ns,
         }
     }

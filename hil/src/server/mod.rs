@@ -279,8 +279,9 @@ fn clocked_loop(cycle: &mut Cycle, settings: &Settings) -> OverrunCounts {
 pub const CONTROL_POLL_NS: u64 = 50_000;
 
 /// Lock-step: empty polls of the step service between two reads of the
-/// clock (and of the stop flags); a turn of them takes ~1–2 µs, so a stop
-/// or a due control poll waits at most that long.
+/// clock and the stop flags (a turn of them takes ~1–2 µs). `Cycle::serve`
+/// answers one request per call, so a stop, the run's end or a due control
+/// poll waits at most one request and one turn.
 const STEP_POLLS_PER_TURN: u32 = 32;
 
 /// Lock-step: serve step requests until stopped. Spins while requests keep
@@ -294,8 +295,13 @@ fn lock_step_loop(cycle: &mut Cycle, settings: &Settings) -> Result<OverrunCount
     cycle.publish_current();
     let mut last_request = now_ns();
     let mut control_due = last_request;
+    let mut served = false;
     loop {
         let now = now_ns();
+        if served {
+            // The end of the last turn's request.
+            last_request = now;
+        }
         let finished = settings
             .run_control
             .as_ref()
@@ -304,25 +310,23 @@ fn lock_step_loop(cycle: &mut Cycle, settings: &Settings) -> Result<OverrunCount
             break;
         }
         // Step requests are polled up to `STEP_POLLS_PER_TURN` times a
-        // turn, without reading the clock in between; control requests at
-        // most every `CONTROL_POLL_NS` (an empty poll costs as much as a
-        // quarter of the turn, which a step request arriving meanwhile
-        // would wait).
-        let mut served = 0;
+        // turn without reading the clock in between; control requests at
+        // most every `CONTROL_POLL_NS` (an empty control poll costs as
+        // much as several step polls, which a step request arriving
+        // meanwhile would wait).
+        served = false;
         for _ in 0..STEP_POLLS_PER_TURN {
-            served = cycle.serve(&server);
-            if served > 0 {
+            if cycle.serve(&server) > 0 {
+                served = true;
                 break;
             }
             std::hint::spin_loop();
         }
         if now >= control_due {
             control_due = now + CONTROL_POLL_NS;
-            served += cycle.serve_control();
+            served |= cycle.serve_control() > 0;
         }
-        if served > 0 {
-            last_request = now;
-        } else if now - last_request > 1_000_000 {
+        if !served && now - last_request > 1_000_000 {
             cycle.catch_up_status();
             std::thread::sleep(Duration::from_micros(100));
         }
