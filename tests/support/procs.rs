@@ -36,7 +36,21 @@ impl Watchdog {
                     return;
                 }
             }
-            eprintln!("WATCHDOG: test `{name}` exceeded {limit:?}; killing children and aborting");
+            // Straight to the process's stderr: the test harness captures
+            // `eprintln!` and loses it at the abort.
+            use std::io::Write;
+            let mut err = std::io::stderr().lock();
+            let _ = writeln!(
+                err,
+                "WATCHDOG: test `{name}` exceeded {limit:?}; killing children and aborting"
+            );
+            for (thread, (what, since)) in WAITS.lock().unwrap_or_else(|e| e.into_inner()).iter() {
+                let _ = writeln!(
+                    err,
+                    "WATCHDOG: thread `{thread}` waiting for {what} for {:?}",
+                    since.elapsed()
+                );
+            }
             for pid in p.lock().unwrap().iter() {
                 // SAFETY: plain kill(2) of a child we started.
                 unsafe { libc_kill(*pid, 9) };
@@ -207,11 +221,26 @@ impl Drop for Proc {
     }
 }
 
+/// What each test thread waits for in `wait_until` now, and since when
+/// (the watchdog prints it when it aborts).
+static WAITS: Mutex<std::collections::BTreeMap<String, (String, Instant)>> =
+    Mutex::new(std::collections::BTreeMap::new());
+
 /// Poll `f` until it returns `Some`, at most `limit`.
 pub fn wait_until<T>(what: &str, limit: Duration, mut f: impl FnMut() -> Option<T>) -> T {
     let start = Instant::now();
+    let thread = std::thread::current().name().unwrap_or("?").to_string();
+    let waits = |entry: Option<(String, Instant)>| {
+        let mut w = WAITS.lock().unwrap_or_else(|e| e.into_inner());
+        match entry {
+            Some(e) => w.insert(thread.clone(), e),
+            None => w.remove(&thread),
+        };
+    };
+    waits(Some((what.to_string(), start)));
     loop {
         if let Some(v) = f() {
+            waits(None);
             return v;
         }
         if start.elapsed() > limit {
