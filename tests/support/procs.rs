@@ -24,7 +24,12 @@ pub struct Watchdog {
 }
 
 impl Watchdog {
+    /// Start the clock of test `name`, after the halfcar binaries are built
+    /// (`halfcar_bin`): after a change, a test run alone (`--test NAME`)
+    /// builds the other binaries and examples first, which can take longer
+    /// than `limit` and was once taken for a hang of the test.
     pub fn new(name: &'static str, limit: Duration) -> Watchdog {
+        crate::halfcar_bin();
         let pids: Arc<Mutex<Vec<i32>>> = Arc::default();
         let done: Arc<Mutex<bool>> = Arc::default();
         let (p, d) = (pids.clone(), done.clone());
