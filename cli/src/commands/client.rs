@@ -635,9 +635,9 @@ fn lock_step(
 
 /// What driving the model in lock-step uses of an answer. Read from the
 /// response in place: each 64 bytes of it read cost a cache miss (the
-/// server's core has just written them), and these fields are 6 of the
-/// sample's 13 cache lines; copying the whole sample (for `--csv`) made
-/// the round trip ~4% slower (`benches/table.sh`, docs/performance.md).
+/// server's core has just written them), and these fields are bytes 8–224
+/// and 480–496 of the 792, 5 of its 13 cache lines; the whole sample is
+/// read only for `--csv` (docs/performance.md, "Lock-step round trip").
 struct Answer {
     step: u64,
     time: f64,
