@@ -176,8 +176,8 @@ fn main() {
     // Writing the CSV's bytes to a new file as the writer does: a batch's
     // text at a time into the page cache, then its writeback started. On
     // this VM a page the guest has not touched for a while costs the host
-    // a fault, so the same writes take from 0.2 to 8 ns per byte from one
-    // run to the next (56 MB in 12 to 435 ms); the best and the median of `reps` are given.
+    // a fault, so the same writes cost several times more in some runs than
+    // in others; the best and the median of `reps` are given.
     let batches = ((long - short) / dt / rows.len() as f64).ceil() as usize;
     let mut write_ns: Vec<f64> = (0..reps)
         .map(|_| {
