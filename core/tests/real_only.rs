@@ -51,6 +51,25 @@ fn code_of(line: &str, in_string: &mut bool) -> String {
                 *in_string = true;
                 code.push(' ');
             }
+            // A char literal (`'"'`, `'\''`), not a lifetime (`'a`): skipped,
+            // so that its quote does not open a string.
+            '\'' => {
+                let mut ahead = chars.clone();
+                let literal = match ahead.next() {
+                    Some('\\') => {
+                        ahead.next();
+                        ahead.find(|&c| c == '\'').is_some()
+                    }
+                    Some(_) => ahead.next() == Some('\''),
+                    None => false,
+                };
+                if literal {
+                    chars = ahead;
+                    code.push(' ');
+                } else {
+                    code.push(c);
+                }
+            }
             '/' if chars.peek() == Some(&'/') => break,
             _ => code.push(c),
         }
@@ -148,6 +167,10 @@ fn the_scan_finds_each_kind_of_direct_use_and_skips_comments_and_strings() {
     assert!(line("    let pi = core::f64::consts::PI;").is_some());
     assert!(line("    let y = x.sqrt() + z.sin_cos().0;").is_some());
     assert!(line("    let y = crate::real::sqrt(x); // not libm::sqrt(x), f64").is_none());
+    // A quote in a char literal opens no string; a lifetime is code.
+    assert!(line("    let q = '\"'; let r = libm::sqrt(x);").is_some());
+    assert!(line("    let q = '\\''; let r = libm::sqrt(x);").is_some());
+    assert!(line("    fn f<'a>(x: &'a f64) {}").is_some());
     assert!(line("    f.write_str(\"an f64 from libm::\")").is_none());
     assert!(line("    let f64_bits = x.abs().to_bits();").is_none());
     // A string that goes on over the line's end hides the next line too.
