@@ -163,6 +163,10 @@ pub enum Effect {
     RateLimit(Real),
 }
 
+// Evaluated here, so that the order check of `Effect::KINDS` runs with
+// this crate's build.
+const _: [Effect; 12] = Effect::KINDS;
+
 impl Effect {
     /// Every effect's name as in test files (`replace`, `stuck-last`,
     /// `rate-limit`, …): the overrides first, then the faults, in the
@@ -183,6 +187,34 @@ impl Effect {
     ];
     /// How many of `NAMES` are overrides.
     const OVERRIDES: usize = 3;
+
+    /// One of each effect, zero parameters (a dropout holds), in `NAMES`
+    /// order: `KINDS[i].index() == i`, which the build checks.
+    pub const KINDS: [Effect; 12] = {
+        let kinds = [
+            Effect::Replace(0.0),
+            Effect::Add(0.0),
+            Effect::Multiply(0.0),
+            Effect::StuckAt(0.0),
+            Effect::StuckLast,
+            Effect::Offset(0.0),
+            Effect::Gain(0.0),
+            Effect::Noise {
+                std_dev: 0.0,
+                seed: 0,
+            },
+            Effect::Dropout(Dropout::Hold),
+            Effect::Delay(0),
+            Effect::Quantize(0.0),
+            Effect::RateLimit(0.0),
+        ];
+        let mut i = 0;
+        while i < kinds.len() {
+            assert!(kinds[i].index() == i, "KINDS is out of NAMES order");
+            i += 1;
+        }
+        kinds
+    };
 
     /// Position of the effect's name in `NAMES`.
     pub const fn index(&self) -> usize {

@@ -49,23 +49,7 @@ fn names_find_inputs_and_sensors_but_not_the_clock() {
 
 #[test]
 fn every_effect_has_one_name_and_the_overrides_come_first() {
-    let every = [
-        Effect::Replace(1.0),
-        Effect::Add(1.0),
-        Effect::Multiply(1.0),
-        Effect::StuckAt(1.0),
-        Effect::StuckLast,
-        Effect::Offset(1.0),
-        Effect::Gain(1.0),
-        Effect::Noise {
-            std_dev: 1.0,
-            seed: 1,
-        },
-        Effect::Dropout(Dropout::Hold),
-        Effect::Delay(1),
-        Effect::Quantize(1.0),
-        Effect::RateLimit(1.0),
-    ];
+    let every = Effect::KINDS;
     assert_eq!(every.len(), Effect::NAMES.len());
     let mut seen = [false; 12];
     for e in every {

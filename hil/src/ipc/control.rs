@@ -60,50 +60,11 @@ pub const fn code_of(effect: &Effect) -> u32 {
     effect.index() as u32 + 1
 }
 
-/// Every effect, with zero parameters, at its position in `Effect::NAMES`:
-/// what each code names. The list below may be in any order; each effect
-/// is put at its own `index()`, and the check after it fails the build if
-/// a position is left without its effect.
-const EFFECT_OF_INDEX: [Effect; EFFECTS.len()] = {
-    let every = [
-        Effect::Replace(0.0),
-        Effect::Add(0.0),
-        Effect::Multiply(0.0),
-        Effect::StuckAt(0.0),
-        Effect::StuckLast,
-        Effect::Offset(0.0),
-        Effect::Gain(0.0),
-        Effect::Noise {
-            std_dev: 0.0,
-            seed: 0,
-        },
-        Effect::Dropout(Dropout::Hold),
-        Effect::Delay(0),
-        Effect::Quantize(0.0),
-        Effect::RateLimit(0.0),
-    ];
-    let mut by_index = [Effect::StuckLast; EFFECTS.len()];
-    let mut i = 0;
-    while i < every.len() {
-        by_index[every[i].index()] = every[i];
-        i += 1;
-    }
-    let mut k = 0;
-    while k < by_index.len() {
-        assert!(
-            by_index[k].index() == k,
-            "an effect is missing from the list"
-        );
-        k += 1;
-    }
-    by_index
-};
-
 /// The effect a wire code names, with zero parameters (`None`: no effect
 /// has this code).
 pub fn effect_of_code(code: u32) -> Option<Effect> {
     let index = usize::try_from(code.checked_sub(1)?).ok()?;
-    EFFECT_OF_INDEX.get(index).copied()
+    Effect::KINDS.get(index).copied()
 }
 
 /// What `SignalSpec::mode` means for a dropout: `Dropout` kinds by mode.
@@ -350,7 +311,7 @@ impl std::error::Error for Reason {}
 
 /// The effect code of `name` (`EFFECTS`), from 1.
 pub fn effect_code(name: &str) -> Option<u32> {
-    EFFECT_OF_INDEX.get(Effect::index_of(name)?).map(code_of)
+    Effect::KINDS.get(Effect::index_of(name)?).map(code_of)
 }
 
 /// A signal and its initial switch from the wire, every field checked in
