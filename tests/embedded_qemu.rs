@@ -347,22 +347,16 @@ fn instructions_per_rk4_step_are_counted_on_both_machines() {
 /// its row in docs/embedded.md's instruction table, and the README's
 /// `N instructions (M4F), M (M7)`.
 fn documented_instructions(cpu: Cpu) -> [(&'static str, u64); 2] {
-    let read = |file: &str| std::fs::read_to_string(root().join(file)).expect("read the docs");
     let number = |cell: &str| -> u64 {
         let digits: String = cell.chars().filter(char::is_ascii_digit).collect();
         digits.parse().expect("an instruction count")
     };
-    let docs = read("docs/embedded.md");
-    let row = docs
-        .lines()
-        .find(|l| l.starts_with(&format!("| {}, `{}`", row_name(cpu), cpu.machine())))
-        .unwrap_or_else(|| panic!("docs/embedded.md: no instruction row for {}", row_name(cpu)));
+    let row = table_row(
+        "docs/embedded.md",
+        &format!("{}, `{}`", row_name(cpu), cpu.machine()),
+    );
     let in_docs = number(row.split('|').nth(2).expect("a count column"));
-    let readme = read("README.md");
-    let row = readme
-        .lines()
-        .find(|l| l.starts_with("| RK4 step on the firmware"))
-        .expect("README.md: no `RK4 step on the firmware` row");
+    let row = table_row("README.md", "RK4 step on the firmware");
     let tag = match cpu {
         Cpu::CortexM4 => "(M4F)",
         Cpu::CortexM7 => "(M7)",
@@ -374,6 +368,19 @@ fn documented_instructions(cpu: Cpu) -> [(&'static str, u64); 2] {
         .unwrap_or_else(|| panic!("README.md: no {tag} count in `{cell}`"));
     let in_readme = number(part.split('(').next().unwrap_or(part));
     [("docs/embedded.md", in_docs), ("README.md", in_readme)]
+}
+
+/// The table row in `file` whose first cell starts with `first_cell`.
+fn table_row(file: &str, first_cell: &str) -> String {
+    let text = std::fs::read_to_string(root().join(file)).expect("read the documentation");
+    text.lines()
+        .find(|l| {
+            l.trim_start_matches('|')
+                .trim_start()
+                .starts_with(first_cell)
+        })
+        .unwrap_or_else(|| panic!("{file}: no table row starting with `{first_cell}`"))
+        .to_string()
 }
 
 #[test]
@@ -394,12 +401,8 @@ fn documented_instruction_counts_match_the_measurement() {
 /// The byte counts (`12 888 B`) of the table row in `file` whose first cell
 /// starts with `row`.
 fn documented_bytes(file: &str, row: &str) -> Vec<u64> {
-    let text = std::fs::read_to_string(root().join(file)).expect("read the documentation");
-    let line = text
-        .lines()
-        .find(|l| l.trim_start_matches('|').trim_start().starts_with(row))
-        .unwrap_or_else(|| panic!("{file}: no table row starting with `{row}`"));
-    line.split('|')
+    table_row(file, row)
+        .split('|')
         .filter_map(|cell| cell.trim().strip_suffix(" B"))
         .map(|n| n.replace([' ', ','], "").parse().expect("byte count"))
         .collect()
