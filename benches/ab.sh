@@ -4,9 +4,10 @@
 # medians and range. Figures, not pass/fail.
 #
 #   benches/ab.sh lockstep OLD NEW [ROUNDS] [CLIENT_OPTIONS...]
-#       lock-step round trips, 200 000 steps per run: server on CPU 1 at
-#       SCHED_FIFO 80, client on CPU 0 (e.g. `--priority 70`); steps/s,
-#       round trip p50 and mean, the server's step p50
+#       lock-step round trips, 200 000 steps per run
+#       (benches/lockstep-once.sh: server on CPU 1 at SCHED_FIFO 80, client
+#       on CPU 0 with CLIENT_OPTIONS, e.g. `--priority 70`); steps/s, round
+#       trip p50 and mean, the server's step p50
 #   benches/ab.sh simulate OLD NEW [ROUNDS] [SIMULATE_OPTIONS...]
 #       the whole `halfcar simulate --duration 60` command (e.g.
 #       `--no-plots`), wall time of the process [ms]
@@ -23,13 +24,7 @@ for r in $(seq "$rounds"); do
         bin=$old; [ "$side" = B ] && bin=$new
         case $mode in
         lockstep)
-            prefix="ab-$$-$r-$side"
-            "$bin" run --lock-step --cpu 1 --priority 80 --service-prefix "$prefix" --json --quiet \
-                > "$out/server.json" &
-            server=$!
-            "$bin" client --service-prefix "$prefix" --cpu 0 "$@" --json lock-step --steps 200000 \
-                > "$out/client.json"
-            kill -TERM "$server"; wait "$server"
+            "$(dirname "$0")/lockstep-once.sh" "$bin" 200000 "$out/server.json" "$out/client.json" "$@"
             python3 - "$side" "$out" >> "$out/rows" <<'PY'
 import json, sys
 side, out = sys.argv[1], sys.argv[2]

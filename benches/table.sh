@@ -76,11 +76,8 @@ fi
 # moves by ±5% on this VM; the table gives the median and the range.
 for r in $(seq 0 $((LOCKSTEP_RUNS - 1))); do
     echo "== lock-step $r, ${LOCKSTEP_STEPS} steps" >&2
-    prefix="table-lockstep-$$-$r"
-    $B run --lock-step --cpu 1 --priority 80 --service-prefix "$prefix" --json --quiet > "$OUT/lockstep-server-$r.json" &
-    server=$!
-    $B client --service-prefix "$prefix" --cpu 0 --priority 70 --json lock-step --steps "$LOCKSTEP_STEPS" > "$OUT/lockstep-$r.json"
-    kill -TERM "$server"; wait "$server"
+    benches/lockstep-once.sh "$B" "$LOCKSTEP_STEPS" "$OUT/lockstep-server-$r.json" "$OUT/lockstep-$r.json" \
+        --priority 70
 done
 
 if [ -n "$QUICK" ]; then
